@@ -16,6 +16,11 @@ app = typer.Typer(
 )
 
 
+@app.callback()
+def _root() -> None:
+    """ANN-assisted PD position control for multirotors over MAVLink offboard."""
+
+
 @app.command(
     "sim",
     context_settings={"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": []},
