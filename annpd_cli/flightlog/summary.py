@@ -1,0 +1,169 @@
+"""summary.json: the verdict and metrics of one flight, recomputed from flight.csv + meta.json."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+
+from annpd_cli.flightlog.metrics import (
+    ABORT_EVENTS,
+    FailureSegment,
+    MetricsParams,
+    acceleration_mps2,
+    altitude_drop_m,
+    events,
+    failure_segment,
+    ground_speed_mps,
+    mission_mask,
+    touchdown_index,
+    tracking_metrics,
+    vehicle_time_s,
+)
+from annpd_cli.flightlog.reader import FlightRows, read_flight_csv
+from annpd_cli.flightlog.writer import FLIGHT_CSV, META_JSON
+
+
+def read_meta(log_dir: Path | str) -> dict:
+    """The meta.json of a log directory (see ``FlightLog.create`` for its keys)."""
+    return json.loads((Path(log_dir) / META_JSON).read_text(encoding="utf-8"))
+
+
+def build_summary(log_dir: Path | str, params: MetricsParams = MetricsParams()) -> dict:
+    """Recompute the summary of the flight logged in ``log_dir`` (schema: issue 4, "Logs").
+
+    Verdicts:
+
+    - ``landed``: the log shows touchdown (``metrics.touchdown_index``).
+    - ``crashed``: touchdown in a phase that is not ``land`` (the vehicle met the ground before
+      its planned descent), or a descent faster than ``params.crash_descent_mps`` within
+      ``params.crash_window_s`` before touchdown. ``crash_reason`` says which, else None.
+    - ``completed``: landed, touchdown in the mission's last phase, a disarmed row at or after
+      touchdown, no ``interrupted`` or ``failsafe`` event, and not crashed.
+
+    Metrics, over the mission window (t = 0 to touchdown; see ``annpd_cli.flightlog.metrics``):
+    ``tracking`` (``tracking_metrics``), ``max_speed_mps`` (horizontal speed of the estimate),
+    ``max_accel_mps2`` (``acceleration_mps2`` with ``params.accel_window_s``), ``landing``
+    (touchdown position vs meta's ``landing_target_ne_m``, horizontal distance), ``failure``
+    (the first ``motor_failure`` event: ``altitude_drop_m`` per ``metrics.altitude_drop_m``,
+    ``mean_error_after_m`` = mean Euclidean error from the failure to its restore or touchdown;
+    None when nothing failed), ``phases`` (the time span and mean Euclidean error of each phase
+    as flown; ``t_end_s`` is when the next phase began). Values that cannot be computed (e.g. a
+    log killed before t = 0) are null.
+    """
+    log_dir = Path(log_dir)
+    meta = read_meta(log_dir)
+    rows = read_flight_csv(log_dir / FLIGHT_CSV)
+    touchdown = touchdown_index(rows)
+    mission = mission_mask(rows, touchdown)
+    mission_rows = np.flatnonzero(mission)
+    err_m = rows.vector("err_")
+    failure = failure_segment(rows, mission) if mission_rows.size else None
+
+    speed_mps = ground_speed_mps(rows)[mission]
+    accel_mps2 = acceleration_mps2(vehicle_time_s(rows), rows.vector("est_v", "_mps"), params.accel_window_s)[mission]
+    crash_reason = _crash_reason(rows, touchdown, params)
+    all_events = events(rows)
+    n_phases = len(meta["phases"])
+    completed = (
+        touchdown is not None
+        and crash_reason is None
+        and int(rows["phase"][touchdown]) == n_phases
+        and not rows["armed"][touchdown:].all()
+        and not any(token.partition(":")[0] in ABORT_EVENTS for _, token in all_events)
+    )
+    return {
+        "mission": meta["mission"],
+        "controller": meta["controller"],
+        "seed": meta["seed"],
+        "vehicle": meta["vehicle"],
+        "completed": bool(completed),
+        "landed": touchdown is not None,
+        "crashed": crash_reason is not None,
+        "crash_reason": crash_reason,
+        "duration_s": float(rows["t_s"][mission_rows[-1]]) if mission_rows.size else 0.0,
+        "tracking": tracking_metrics(err_m[mission]),
+        "max_speed_mps": _max_or_none(speed_mps),
+        "max_accel_mps2": _max_or_none(accel_mps2),
+        "landing": _landing(rows, touchdown, meta["landing_target_ne_m"]),
+        "failure": _failure(rows, failure, mission, err_m, params),
+        "phases": _phases(rows, mission_rows, err_m, meta["phases"]),
+        "events": [{"t_s": float(rows["t_s"][index]), "event": token} for index, token in all_events],
+        "rows": rows.n_rows,
+        "truncated": rows.truncated,
+        "log_dir": str(log_dir),
+        "metrics_params": dataclasses.asdict(params),
+    }
+
+
+def _crash_reason(rows: FlightRows, touchdown: int | None, params: MetricsParams) -> str | None:
+    """Why the touchdown counts as a crash (see ``build_summary``), or None."""
+    if touchdown is None:
+        return None
+    phase_type = str(rows["phase_type"][touchdown])
+    if phase_type != "land":
+        return f"touchdown in phase {int(rows['phase'][touchdown])} ({phase_type or 'none'}), not in a land phase"
+    t_s = rows["t_s"]
+    before = (t_s >= t_s[touchdown] - params.crash_window_s) & (np.arange(rows.n_rows) <= touchdown)
+    descent_mps = _max_or_none(rows["est_vz_mps"][before])
+    if descent_mps is not None and descent_mps > params.crash_descent_mps:
+        return f"descending at {descent_mps:.2f} m/s just before touchdown (limit {params.crash_descent_mps} m/s)"
+    return None
+
+
+def _landing(rows: FlightRows, touchdown: int | None, target_ne_m: list | None) -> dict:
+    """Touchdown position (north, east, m) against the landing target; error = horizontal distance."""
+    position = None if touchdown is None else [float(rows["est_x_m"][touchdown]), float(rows["est_y_m"][touchdown])]
+    error_m = None
+    if position is not None and target_ne_m is not None:
+        error_m = float(np.hypot(position[0] - target_ne_m[0], position[1] - target_ne_m[1]))
+    return {"target": target_ne_m, "position": position, "error_m": error_m}
+
+
+def _failure(
+    rows: FlightRows, failure: FailureSegment | None, mission: np.ndarray, err_m: np.ndarray, params: MetricsParams
+) -> dict | None:
+    """The ``failure`` object of summary.json, or None when no motor failed."""
+    if failure is None:
+        return None
+    after = tracking_metrics(err_m[failure.start_index : failure.end_index][mission[failure.start_index : failure.end_index]])
+    return {
+        "motor": failure.motor,
+        "t_s": failure.t_s,
+        "restore_t_s": failure.restore_t_s,
+        "altitude_drop_m": altitude_drop_m(rows, failure, mission, params.failure_window_s),
+        "mean_error_after_m": after["mean_error_m"],
+    }
+
+
+def _phases(rows: FlightRows, mission_rows: np.ndarray, err_m: np.ndarray, planned: list[dict]) -> list[dict]:
+    """Per flown phase: index, type, start/end mission time, mean Euclidean error, planned times."""
+    if mission_rows.size == 0:
+        return []
+    phase = rows["phase"][mission_rows]
+    t_s = rows["t_s"]
+    result = []
+    for number in np.unique(phase[phase >= 1]):
+        in_phase = mission_rows[phase == number]
+        after = mission_rows[mission_rows > in_phase[-1]]
+        plan = planned[number - 1] if number <= len(planned) else {}
+        result.append(
+            {
+                "index": int(number),
+                "type": str(rows["phase_type"][in_phase[0]]),
+                "t_start_s": float(t_s[in_phase[0]]),
+                "t_end_s": float(t_s[after[0]] if after.size else t_s[in_phase[-1]]),
+                "mean_error_m": tracking_metrics(err_m[in_phase])["mean_error_m"],
+                "planned_t_start_s": plan.get("t_start_s"),
+                "planned_t_end_s": plan.get("t_end_s"),
+            }
+        )
+    return result
+
+
+def _max_or_none(values: np.ndarray) -> float | None:
+    """The largest finite value, or None when there is none."""
+    finite = values[np.isfinite(values)]
+    return float(finite.max()) if finite.size else None

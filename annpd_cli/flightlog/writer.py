@@ -1,0 +1,169 @@
+"""The log directory of one flight, written as the flight goes.
+
+``<root>/<UTC yyyymmddTHHMMSSZ>-<mission>-<controller>-s<seed>/`` holds
+
+- ``meta.json``: what was planned (written at once, before the first row),
+- ``flight.csv``: one row per control step (docs/contracts.md §5), each row one ``os.write`` on a
+  file opened ``O_APPEND`` and never rewritten, so a ``kill -9`` leaves every row complete up to the
+  kill (at most the row being written is cut, which ``read_flight_csv`` drops),
+- ``telemetry.tlog``: raw MAVLink both ways (``TlogWriter``),
+- ``summary.json``: the verdict, written atomically by ``finish`` (``build_summary`` makes it).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import sys
+from collections.abc import Sequence
+from datetime import UTC, datetime
+from pathlib import Path
+
+from annpd_cli import __version__
+from annpd_cli.flightlog.columns import HEADER_LINE, format_row
+from annpd_cli.flightlog.tlog import TlogWriter, write_all
+
+FLIGHT_CSV = "flight.csv"
+META_JSON = "meta.json"
+SUMMARY_JSON = "summary.json"
+TELEMETRY_TLOG = "telemetry.tlog"
+
+# The keys FlightLog.create requires in ``meta`` (build_summary reads them back).
+REQUIRED_META_KEYS: tuple[str, ...] = ("mission_path", "vehicle", "landing_target_ne_m", "failure_plan", "phases")
+
+_UNSAFE_NAME_CHARS = re.compile(r"[^A-Za-z0-9._+=-]+")
+
+
+class FlightLog:
+    """An open flight log directory. Make one with ``FlightLog.create``.
+
+    Attributes: ``path`` (the directory), ``tlog`` (the TlogWriter of ``telemetry.tlog``),
+    ``row_count`` (rows written so far).
+    """
+
+    def __init__(self, path: Path, csv_fd: int, tlog: TlogWriter) -> None:
+        """Wrap already created files; use ``FlightLog.create`` instead."""
+        self.path = path
+        self.tlog = tlog
+        self.row_count = 0
+        self._csv_fd: int | None = csv_fd
+
+    @classmethod
+    def create(
+        cls,
+        root_dir: Path | str,
+        mission_name: str,
+        controller: str,
+        seed: int,
+        meta: dict,
+        created_utc: datetime | None = None,
+    ) -> FlightLog:
+        """Make the log directory under ``root_dir`` and write meta.json and the flight.csv header.
+
+        The directory is ``<UTC yyyymmddTHHMMSSZ>-<mission>-<controller>-s<seed>`` (characters
+        unsafe in file names replaced by ``_``), with ``-2``, ``-3``, ... appended when it exists
+        (parallel runs started in the same second). ``created_utc`` (default: now) sets the stamp.
+
+        ``meta`` must hold (ValueError names what is missing):
+
+        - ``mission_path``: str, the mission file flown;
+        - ``vehicle``: ``"builtin"`` or the connection URL of the real vehicle;
+        - ``landing_target_ne_m``: ``[north_m, east_m]`` of the secure landing site (local NED,
+          metres from home), or None when the mission does not land at a site;
+        - ``failure_plan``: list of planned events, e.g.
+          ``[{"type": "motor_failure", "motor": 1, "t_s": 21.0}]`` (stored as given);
+        - ``phases``: list of ``{"type": str, "t_start_s": float, "t_end_s": float}``, the planned
+          mission phases in order (phase 1 first), mission time in seconds.
+
+        Other keys are stored as given. ``mission``, ``controller``, ``seed``, ``annpd_version``,
+        ``created_utc`` and ``command_line`` (``sys.argv`` unless ``meta`` gives one) are added.
+        """
+        missing = [key for key in REQUIRED_META_KEYS if key not in meta]
+        if missing:
+            raise ValueError(f"flight log meta is missing {', '.join(missing)}")
+        for index, phase in enumerate(meta["phases"], start=1):
+            if not isinstance(phase, dict) or "type" not in phase:
+                raise ValueError(f"flight log meta phase {index} needs a 'type'")
+        stamp = (created_utc or datetime.now(UTC)).astimezone(UTC)
+        base_name = "-".join(
+            (stamp.strftime("%Y%m%dT%H%M%SZ"), _safe(mission_name), _safe(controller), f"s{int(seed)}")
+        )
+        path = _make_unique_dir(Path(root_dir), base_name)
+        full_meta = {
+            "mission": mission_name,
+            "controller": controller,
+            "seed": int(seed),
+            "annpd_version": __version__,
+            "created_utc": stamp.strftime("%Y-%m-%dT%H:%M:%SZ"),
+            "command_line": list(sys.argv),
+            **meta,
+        }
+        write_json_atomic(path / META_JSON, full_meta)
+        csv_fd = os.open(path / FLIGHT_CSV, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_APPEND, 0o644)
+        write_all(csv_fd, HEADER_LINE)
+        return cls(path, csv_fd, TlogWriter(path / TELEMETRY_TLOG))
+
+    @property
+    def csv_path(self) -> Path:
+        """The ``flight.csv`` file."""
+        return self.path / FLIGHT_CSV
+
+    def write_row(self, values: Sequence[object]) -> None:
+        """Append one control step to flight.csv, values in FLIGHT_CSV_COLUMNS order.
+
+        Formatting: see ``columns.format_field`` (None -> empty, floats repr-exact). The row is one
+        ``os.write``; the tlog buffer is flushed after it. Raises ValueError on a wrong number of
+        values or once the log is closed.
+        """
+        if self._csv_fd is None:
+            raise ValueError(f"{self.path} is closed")
+        write_all(self._csv_fd, format_row(values))
+        self.row_count += 1
+        self.tlog.flush()
+
+    def close(self) -> None:
+        """Close flight.csv and the tlog without a summary (e.g. after an error); idempotent."""
+        if self._csv_fd is not None:
+            os.close(self._csv_fd)
+            self._csv_fd = None
+        self.tlog.close()
+
+    def finish(self, summary: dict) -> Path:
+        """Close the log and write ``summary`` as summary.json atomically; return its path."""
+        self.close()
+        summary_path = self.path / SUMMARY_JSON
+        write_json_atomic(summary_path, summary)
+        return summary_path
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+    """Write ``data`` as indented JSON to ``path`` via a temporary file and a rename.
+
+    A reader therefore sees either no file or the whole file, never half of it.
+    """
+    tmp_path = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp_path, "w", encoding="utf-8") as f:
+        json.dump(data, f, indent=2, allow_nan=False)
+        f.write("\n")
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp_path, path)
+
+
+def _safe(name: str) -> str:
+    """``name`` with runs of characters unsafe in a directory name replaced by ``_``."""
+    return _UNSAFE_NAME_CHARS.sub("_", str(name)).strip("_") or "_"
+
+
+def _make_unique_dir(root: Path, base_name: str) -> Path:
+    """Create ``root/base_name`` (or ``base_name-2``, ``-3``, ...) and return it; race-free."""
+    root.mkdir(parents=True, exist_ok=True)
+    suffix = 1
+    while True:
+        path = root / (base_name if suffix == 1 else f"{base_name}-{suffix}")
+        try:
+            path.mkdir()
+            return path
+        except FileExistsError:
+            suffix += 1
