@@ -1,0 +1,157 @@
+"""FlightLog and TlogWriter: directory layout, meta.json, one write per row, tlog format, kill -9."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from datetime import UTC, datetime
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from annpd_cli import __version__
+from annpd_cli.flightlog import FLIGHT_CSV_COLUMNS, FlightLog, TlogWriter, read_flight_csv
+from annpd_cli.flightlog.columns import format_field
+
+from test_flightlog_summary import synthetic_meta, synthetic_rows
+
+STAMP = datetime(2026, 12, 13, 3, 4, 5, tzinfo=UTC)
+
+
+def test_directory_name_is_unique_and_meta_is_complete(tmp_path):
+    first = FlightLog.create(tmp_path, "paper", "annpd", 7, synthetic_meta(), created_utc=STAMP)
+    second = FlightLog.create(tmp_path, "paper", "annpd", 7, synthetic_meta(), created_utc=STAMP)
+    assert first.path.name == "20261213T030405Z-paper-annpd-s7"
+    assert second.path.name == "20261213T030405Z-paper-annpd-s7-2"
+    meta = json.loads((first.path / "meta.json").read_text())
+    assert meta["mission"] == "paper" and meta["controller"] == "annpd" and meta["seed"] == 7
+    assert meta["annpd_version"] == __version__ and meta["created_utc"] == "2026-12-13T03:04:05Z"
+    assert meta["command_line"] == sys.argv
+    assert meta["phases"] == synthetic_meta()["phases"] and meta["landing_target_ne_m"] == [10.0, 2.0]
+    assert (first.path / "flight.csv").read_text() == ",".join(FLIGHT_CSV_COLUMNS) + "\n"
+
+
+def test_unsafe_mission_name_and_missing_meta(tmp_path):
+    log = FlightLog.create(tmp_path, "my mission/v2", "pid", 1, synthetic_meta(), created_utc=STAMP)
+    assert log.path.name == "20261213T030405Z-my_mission_v2-pid-s1"
+    meta = synthetic_meta()
+    del meta["phases"], meta["vehicle"]
+    with pytest.raises(ValueError, match="vehicle, phases"):
+        FlightLog.create(tmp_path, "paper", "pid", 1, meta)
+
+
+def test_each_row_is_one_write_and_complete_on_disk(tmp_path, monkeypatch):
+    log = FlightLog.create(tmp_path, "synthetic", "annpd", 1, synthetic_meta())
+    writes = []
+    real_write = os.write
+
+    def counting_write(fd, data):
+        writes.append(bytes(data))
+        return real_write(fd, data)
+
+    monkeypatch.setattr(os, "write", counting_write)
+    rows = synthetic_rows()[:60]
+    for count, values in enumerate(rows, start=1):
+        writes.clear()
+        log.write_row(values)
+        assert len(writes) == 1 and writes[0].endswith(b"\n") and writes[0].count(b"\n") == 1
+        lines = log.csv_path.read_bytes().split(b"\n")
+        assert len(lines) == count + 2 and lines[-1] == b""  # header + rows, then the final newline
+    flight = read_flight_csv(log.csv_path)
+    assert flight.n_rows == 60 and not flight.truncated
+    assert flight["t_s"].tolist() == [values[1] for values in rows]
+    assert flight["armed"].dtype == bool and flight["phase"].dtype.kind == "i"
+    assert flight["failed_motors"][-1] == ""
+
+
+def test_row_formatting(tmp_path):
+    assert format_field(None) == "" and format_field(True) == "1" and format_field(False) == "0"
+    assert format_field(3) == "3" and format_field(0.1) == "0.1" and format_field(float("nan")) == "nan"
+    assert format_field([1, 4]) == "1;4" and format_field(()) == ""
+    assert format_field('a,"b"\nc') == '"a,""b"" c"'
+    assert format_field(np.float64(2.5)) == "2.5" and format_field(np.float32(0.5)) == "0.5"
+    log = FlightLog.create(tmp_path, "synthetic", "annpd", 1, synthetic_meta())
+    values = synthetic_rows()[0]
+    values[FLIGHT_CSV_COLUMNS.index("fault")] = "motor 1, no rpm"
+    log.write_row(values)
+    assert read_flight_csv(log.path)["fault"][0] == "motor 1, no rpm"
+    with pytest.raises(ValueError, match="45 values"):
+        log.write_row(values[:-1])
+
+
+@given(st.floats(allow_nan=False))
+def test_floats_round_trip_exactly(value):
+    assert float(format_field(value)) == value
+
+
+def test_tlog_reads_back_with_pymavlink(tmp_path, monkeypatch):
+    monkeypatch.setenv("MAVLINK20", "1")  # mavutil picks the v2 parser when the connection opens
+    from pymavlink import mavutil
+    from pymavlink.dialects.v20 import common
+
+    sender = common.MAVLink(None, srcSystem=1, srcComponent=1)
+    client = common.MAVLink(None, srcSystem=245, srcComponent=190)
+    heartbeat = sender.heartbeat_encode(2, 12, 0, 0, 4).pack(sender)
+    setpoint = client.set_attitude_target_encode(1234, 1, 1, 0, [1, 0, 0, 0], 0, 0, 0, 0.5).pack(client)
+    tlog = TlogWriter(tmp_path / "t.tlog")
+    tlog.write(heartbeat, t_us=1_700_000_000_000_000)
+    tlog.write(setpoint)
+    tlog.close()
+    reader = mavutil.mavlink_connection(str(tmp_path / "t.tlog"), dialect="common")
+    first = reader.recv_match(blocking=False)
+    second = reader.recv_match(blocking=False)
+    assert first.get_type() == "HEARTBEAT" and first._timestamp == pytest.approx(1_700_000_000.0)
+    assert second.get_type() == "SET_ATTITUDE_TARGET" and second.time_boot_ms == 1234
+    assert abs(second._timestamp - time.time()) < 60.0
+    with pytest.raises(ValueError, match="closed"):
+        tlog.write(heartbeat)
+
+
+def test_finish_is_atomic_and_closes(tmp_path):
+    log = FlightLog.create(tmp_path, "synthetic", "annpd", 1, synthetic_meta())
+    log.tlog.write(b"\xfd\x00", t_us=1)
+    log.write_row(synthetic_rows()[0])
+    assert (log.path / "telemetry.tlog").stat().st_size == 10  # flushed with the row
+    path = log.finish({"completed": False})
+    assert json.loads(path.read_text()) == {"completed": False}
+    assert sorted(p.name for p in log.path.iterdir()) == ["flight.csv", "meta.json", "summary.json", "telemetry.tlog"]
+    with pytest.raises(ValueError, match="closed"):
+        log.write_row(synthetic_rows()[1])
+
+
+_WRITER_SCRIPT = """
+import sys
+from annpd_cli.flightlog import FlightLog
+sys.path.insert(0, sys.argv[2])
+from test_flightlog_summary import synthetic_meta, synthetic_rows
+log = FlightLog.create(sys.argv[1], "synthetic", "annpd", 1, synthetic_meta())
+print(log.path, flush=True)
+rows = synthetic_rows()
+while True:
+    for values in rows:
+        log.write_row(values)
+"""
+
+
+def test_kill_9_leaves_only_complete_rows(tmp_path):
+    tests_dir = os.path.dirname(__file__)
+    process = subprocess.Popen(
+        [sys.executable, "-c", _WRITER_SCRIPT, str(tmp_path), tests_dir], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        csv_path = os.path.join(process.stdout.readline().strip(), "flight.csv")
+        deadline = time.monotonic() + 30.0
+        while os.path.getsize(csv_path) < 200_000 and time.monotonic() < deadline:
+            time.sleep(0.01)
+    finally:
+        process.send_signal(signal.SIGKILL)
+        process.wait(timeout=10)
+    flight = read_flight_csv(csv_path)
+    assert flight.n_rows > 100
+    assert flight["fault"].shape == (flight.n_rows,)
