@@ -1,11 +1,27 @@
-"""The ``annpd`` command line: a thin typer shell over the packages of ``annpd_cli``."""
+"""The ``annpd`` command line: a thin typer shell over the packages of ``annpd_cli``.
+
+Exit status: 0 done; 1 the flight or command did not succeed; 2 bad input (file, option, URL);
+3 the link to the vehicle was lost or never came up; 130 interrupted (Ctrl-C).
+Every error is one line on stderr, never a traceback.
+"""
 
 from __future__ import annotations
 
+import json
 import os
 import sys
+from pathlib import Path
+from typing import Optional
 
 import typer
+from rich.console import Console
+from typer.exceptions import TyperException
+
+EXIT_FAILED = 1
+EXIT_BAD_INPUT = 2
+EXIT_LINK = 3
+EXIT_INTERRUPTED = 130
+CONTROLLERS = ("annpd", "pid", "fcu")
 
 app = typer.Typer(
     name="annpd",
@@ -14,11 +30,180 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+mission_app = typer.Typer(help="Check and describe mission files.", no_args_is_help=True)
+fail_app = typer.Typer(help="Inject failures into a running vehicle.", no_args_is_help=True)
+app.add_typer(mission_app, name="mission")
+app.add_typer(fail_app, name="fail")
+
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+class CliError(Exception):
+    """A one-line error and the exit status that goes with it."""
+
+    def __init__(self, message: str, status: int) -> None:
+        super().__init__(message)
+        self.status = status
 
 
 @app.callback()
 def _root() -> None:
     """ANN-assisted PD position control for multirotors over MAVLink offboard."""
+
+
+def _load_mission(path: Path):
+    from .mission import MissionError, load_mission
+
+    try:
+        return load_mission(path)
+    except MissionError as exc:
+        raise CliError(str(exc), EXIT_BAD_INPUT) from None
+
+
+def _parse_speed(speed: str) -> str:
+    if speed == "max":
+        return speed
+    try:
+        value = float(speed)
+    except ValueError:
+        raise CliError(f"--speed {speed!r}: use 1, a factor such as 10, or max", EXIT_BAD_INPUT) from None
+    if not value > 0:
+        raise CliError(f"--speed {speed!r}: the factor must be positive", EXIT_BAD_INPUT)
+    return speed
+
+
+@app.command("fly")
+def fly_command(
+    mission_file: Path = typer.Argument(..., help="Mission TOML file."),
+    connect: Optional[str] = typer.Option(None, "--connect", help="Autopilot URL (udpin://0.0.0.0:14540, udpout://, tcpout://, serial:///dev/ttyACM0:921600 or pymavlink style). Without it the built-in vehicle is started."),
+    controller: str = typer.Option("annpd", "--controller", help="annpd (ANN-PD), pid (PID_pos) or fcu (PID_FCU: the autopilot's position controller)."),
+    speed: str = typer.Option("1", "--speed", help="Built-in vehicle only: 1 (real time), a factor N, or max (lockstep)."),
+    instance: Optional[int] = typer.Option(None, "--instance", help="Built-in vehicle only: PX4 SITL instance (ports +N). Default: the first free one."),
+    seed: Optional[int] = typer.Option(None, "--seed", help="Overrides the mission's [vehicle] seed."),
+    log_dir: Path = typer.Option(Path("logs"), "--log-dir", help="Where the flight's log folder goes."),
+    json_out: bool = typer.Option(False, "--json", help="Print summary.json last on stdout."),
+    quiet: bool = typer.Option(False, "--quiet", help="Only the result."),
+    yes: bool = typer.Option(False, "--yes", help="Arm a real vehicle without asking."),
+) -> None:
+    """Fly a mission on the built-in vehicle or a real PX4."""
+    from .flight.builtin_vehicle import VehicleStartError
+    from .flight.fly import FlightAborted, FlightInterrupted, FlyOptions, fly
+    from .flight.view import LiveView, PlainView
+    from .link import HeartbeatLost, LinkError, LinkTimeout, LinkUrlError, TransportError, parse_url
+    from .report import summary_table
+
+    if controller not in CONTROLLERS:
+        raise CliError(f"--controller {controller!r}: choose one of {', '.join(CONTROLLERS)}", EXIT_BAD_INPUT)
+    speed = _parse_speed(speed)
+    if connect is not None:
+        if speed != "1" or instance is not None:
+            raise CliError("--speed and --instance apply to the built-in vehicle only, not with --connect", EXIT_BAD_INPUT)
+        try:
+            parse_url(connect)
+        except LinkUrlError as exc:
+            raise CliError(f"--connect: {exc}", EXIT_BAD_INPUT) from None
+    mission = _load_mission(mission_file)
+    out = Console(highlight=False)
+    say = (lambda text: None) if quiet else (lambda text: err_console.print(text, markup=False))
+    options = FlyOptions(mission=mission, mission_path=mission_file, controller=controller, connect=connect,
+                         speed=speed, instance=instance, seed=seed, log_dir=log_dir, yes=yes)
+    live = None
+    if quiet:
+        view = None
+    elif err_console.is_terminal:
+        live = LiveView(err_console, mission.name)
+        view = live
+    else:
+        view = PlainView(say)
+    try:
+        if live is not None:
+            live.__enter__()
+        outcome = fly(options, say=say, confirm=lambda q: typer.confirm(q, default=False, err=True), view=view)
+    except FlightInterrupted as exc:
+        raise CliError(str(exc), EXIT_INTERRUPTED) from None
+    except KeyboardInterrupt:
+        raise CliError("interrupted before the flight began", EXIT_INTERRUPTED) from None
+    except (HeartbeatLost, LinkTimeout) as exc:
+        raise CliError(f"{exc}; the vehicle is left to its own failsafe", EXIT_LINK) from None
+    except (TransportError, VehicleStartError) as exc:
+        raise CliError(str(exc), EXIT_LINK if connect else EXIT_FAILED) from None
+    except (FlightAborted, LinkError) as exc:
+        raise CliError(str(exc), EXIT_FAILED) from None
+    finally:
+        if live is not None:
+            live.__exit__(None, None, None)
+    summary = outcome.summary
+    out.print(summary_table([summary]))
+    out.print(f"log: {outcome.log_dir}")
+    if json_out:
+        print(json.dumps(summary))
+    if not (summary.get("completed") and not summary.get("crashed")):
+        raise typer.Exit(EXIT_FAILED)
+
+
+@fail_app.command("motor")
+def fail_motor_command(
+    motor: int = typer.Argument(..., help="Motor number 1-6 (the paper's numbering)."),
+    connect: str = typer.Option("udpin://0.0.0.0:14550", "--connect", help="Vehicle URL (default: the ground-station port)."),
+    restore: bool = typer.Option(False, "--restore", help="Restore the motor instead of stopping it."),
+    sysid: Optional[int] = typer.Option(None, "--sysid", help="Target system id (default: the first autopilot heard)."),
+    timeout_s: float = typer.Option(10.0, "--timeout", help="Seconds to wait for the vehicle's heartbeat."),
+) -> None:
+    """Stop (or restore) one motor of a running vehicle with MAV_CMD_INJECT_FAILURE."""
+    from .failure import FailureRefused, inject_motor_failure
+    from .link import HeartbeatLost, LinkError, LinkTimeout, LinkUrlError, TransportError
+
+    if not 1 <= motor <= 6:
+        raise CliError(f"motor {motor}: a Y6 has motors 1-6", EXIT_BAD_INPUT)
+    try:
+        message = inject_motor_failure(connect, motor, restore=restore, target_system=sysid, timeout_s=timeout_s,
+                                       warn=lambda text: err_console.print(f"warning: {text}", markup=False))
+    except LinkUrlError as exc:
+        raise CliError(f"--connect: {exc}", EXIT_BAD_INPUT) from None
+    except FailureRefused as exc:
+        raise CliError(str(exc), EXIT_FAILED) from None
+    except (TransportError, HeartbeatLost, LinkTimeout) as exc:
+        raise CliError(str(exc), EXIT_LINK) from None
+    except LinkError as exc:
+        raise CliError(str(exc), EXIT_FAILED) from None
+    print(message)
+
+
+@mission_app.command("check")
+def mission_check_command(mission_file: Path = typer.Argument(..., help="Mission TOML file.")) -> None:
+    """Validate a mission file: one line, exit 0 when it is good, 2 when not."""
+    mission = _load_mission(mission_file)
+    plan = mission.plan((0.0, 0.0, 0.0))
+    print(f"{mission_file}: ok: '{mission.name}', {len(plan.phases)} phases, {plan.duration_s:.1f} s")
+
+
+@mission_app.command("show")
+def mission_show_command(mission_file: Path = typer.Argument(..., help="Mission TOML file.")) -> None:
+    """Print a mission's phases, length, duration and peak speed."""
+    from .mission import describe
+
+    Console(highlight=False).print(describe(_load_mission(mission_file)))
+
+
+@app.command("report")
+def report_command(
+    log_dirs: list[Path] = typer.Argument(..., help="One or more flight log folders."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder for the figures (default: the first log folder)."),
+    json_out: bool = typer.Option(False, "--json", help="Print the summaries as JSON last on stdout."),
+) -> None:
+    """Table 1 metrics and Figs 6-10 from flights already flown."""
+    from .report import report
+
+    for path in log_dirs:
+        if not (path / "flight.csv").is_file():
+            raise CliError(f"{path}: not a flight log folder (no flight.csv)", EXIT_BAD_INPUT)
+    summaries, table, figures = report(log_dirs, out_dir=out)
+    console = Console(highlight=False)
+    console.print(table)
+    for figure in figures:
+        console.print(f"figure: {figure}")
+    if json_out:
+        print(json.dumps(summaries if len(summaries) > 1 else summaries[0]))
 
 
 @app.command(
@@ -36,8 +221,22 @@ def sim_command(ctx: typer.Context) -> None:
 
 
 def main() -> None:
-    """Console-script entry point."""
-    app()
+    """Console-script entry point: one-line errors and the documented exit statuses."""
+    try:
+        status = app(standalone_mode=False)
+    except CliError as exc:
+        err_console.print(f"annpd: {exc}", markup=False)
+        sys.exit(exc.status)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except TyperException as exc:  # usage errors: bad option, missing argument, wrong type
+        message = exc.format_message()
+        if message:  # empty: the group's help was shown for a bare `annpd`
+            err_console.print(f"annpd: {message}", markup=False)
+        sys.exit(EXIT_BAD_INPUT)
+    except (typer.Abort, KeyboardInterrupt):
+        err_console.print("annpd: interrupted", markup=False)
+        sys.exit(EXIT_INTERRUPTED)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,78 @@
+"""``annpd fail motor N``: MAV_CMD_INJECT_FAILURE to a running vehicle, from any terminal.
+
+PX4 gates failure injection with ``SYS_FAILURE_EN`` (``SYS_FAILURE_EN``=0 → DENIED) and, on real
+PX4, only stops a motor when ``CA_FAILURE_MODE`` > 0 (``docs/en/debug/failure_injection.md``): it
+acknowledges the command either way, so both are read first and a useless ACCEPTED is called out.
+"""
+
+from __future__ import annotations
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from .link import Link, LinkTimeout, result_name
+
+FAILURE_UNIT_SYSTEM_MOTOR = 101
+FAILURE_TYPE_OK = 0
+FAILURE_TYPE_OFF = 1
+# Our component id for this one-shot tool: a second ground-station component beside `annpd fly` (190).
+SOURCE_COMPONENT = 191
+# AUTOPILOT_VERSION.flight_custom_version of the built-in vehicle (sim/mavlink).
+BUILTIN_CUSTOM_VERSION = b"annpdsim"
+
+
+class FailureRefused(RuntimeError):
+    """The vehicle refused or cannot act on the failure; the message says what to change."""
+
+
+def _read_int_param(link: Link, name: str) -> int | None:
+    try:
+        return int(link.read_param(name, timeout_s=2.0))
+    except LinkTimeout:
+        return None
+
+
+def inject_motor_failure(url: str, motor: int, restore: bool = False, target_system: int | None = None,
+                         timeout_s: float = 10.0, warn=print) -> str:
+    """Stop (``restore=False``) or restore one motor; returns the vehicle's answer in words.
+
+    Args:
+        url: the vehicle's URL, e.g. the ground-station port ``udpin://0.0.0.0:14550``.
+        motor: 1-6, the paper's numbering (PX4 instance = motor).
+        target_system: sysid to address; ``None`` = the first autopilot heard.
+        timeout_s: how long to wait for the vehicle's heartbeat.
+        warn: where warnings go (one line each).
+
+    Raises:
+        FailureRefused: ``SYS_FAILURE_EN`` is 0 or the vehicle did not accept the command.
+    """
+    link = Link(url, source_component=SOURCE_COMPONENT, target_system=target_system)
+    try:
+        link.wait_heartbeat(timeout_s)
+        failure_enabled = _read_int_param(link, "SYS_FAILURE_EN")
+        if failure_enabled == 0:
+            raise FailureRefused(f"SYS_FAILURE_EN is 0 on sysid {link.target_system}: set it to 1 "
+                                 "(PX4 shell: param set SYS_FAILURE_EN 1) and try again")
+        if failure_enabled is None:
+            warn("could not read SYS_FAILURE_EN; sending the command anyway")
+        if not restore and _read_int_param(link, "CA_FAILURE_MODE") == 0 and not _is_builtin(link):
+            warn("CA_FAILURE_MODE is 0: PX4 acknowledges the failure but keeps the motor running; "
+                 "set CA_FAILURE_MODE 1 to really stop it")
+        failure_type = FAILURE_TYPE_OK if restore else FAILURE_TYPE_OFF
+        result = link.command(mavlink.MAV_CMD_INJECT_FAILURE, FAILURE_UNIT_SYSTEM_MOTOR, failure_type, motor)
+        action = "restore" if restore else "stop"
+        if result != mavlink.MAV_RESULT_ACCEPTED:
+            raise FailureRefused(f"motor {motor} {action}: sysid {link.target_system} answered {result_name(result)}")
+        return f"motor {motor} {action}: sysid {link.target_system} answered ACCEPTED"
+    finally:
+        link.close()
+
+
+def _is_builtin(link: Link) -> bool:
+    """The built-in vehicle stops motors without CA_FAILURE_MODE; it names itself in AUTOPILOT_VERSION."""
+    link.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout_s=3.0)
+    try:
+        link.wait_until(lambda: "AUTOPILOT_VERSION" in link.messages, 1.0, "AUTOPILOT_VERSION")
+    except LinkTimeout:
+        return False
+    version = link.messages["AUTOPILOT_VERSION"]
+    return bytes(version.flight_custom_version).rstrip(b"\0") == BUILTIN_CUSTOM_VERSION

@@ -1,0 +1,367 @@
+"""One MAVLink link to one autopilot: receive, dispatch, commands with ACK and retries, parameters.
+
+The link never blocks the control loop: every wait (for a heartbeat, an ACK, a parameter) pumps the
+link, and each new LOCAL_POSITION_NED from the vehicle goes to ``sample_handler`` wherever the
+caller happens to be waiting, so setpoints keep streaming while a command is in flight. Commands
+follow MAVSDK's rules (``mavlink_command_sender.cpp``): 0.5 s per try, 3 retries with an
+incremented ``confirmation``, IN_PROGRESS extends the wait.
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import struct
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from . import px4
+from .transport import open_transport
+from .url import LinkUrl, parse_url
+
+COMMAND_TIMEOUT_S = 0.5
+COMMAND_RETRIES = 3
+IN_PROGRESS_TIMEOUT_S = 3.0
+HEARTBEAT_PERIOD_S = 1.0
+PARAM_RETRY_S = 0.5
+
+# MAV_TYPE values that are not vehicles (a GCS or a companion on the same link).
+_NON_VEHICLE_TYPES = {mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_TYPE_GIMBAL,
+                      mavlink.MAV_TYPE_ADSB, mavlink.MAV_TYPE_CAMERA}
+
+_RESULT_NAMES = {v: k.removeprefix("MAV_RESULT_") for k, v in vars(mavlink).items()
+                 if k.startswith("MAV_RESULT_") and k != "MAV_RESULT_ENUM_END" and isinstance(v, int)}
+_LANDED_NAMES = {v: k.removeprefix("MAV_LANDED_STATE_") for k, v in vars(mavlink).items()
+                 if k.startswith("MAV_LANDED_STATE_") and k != "MAV_LANDED_STATE_ENUM_END" and isinstance(v, int)}
+
+RESULT_TIMEOUT = -1  # our code for "no COMMAND_ACK after every retry"
+
+
+class LinkError(RuntimeError):
+    """A link-level failure; the message is one line fit for the user."""
+
+
+class LinkTimeout(LinkError):
+    """Something we waited for did not arrive in time."""
+
+
+class HeartbeatLost(LinkError):
+    """The vehicle's heartbeat stopped for longer than the allowed gap."""
+
+
+def result_name(result: int) -> str:
+    """Words for a MAV_RESULT value (or our timeout code)."""
+    if result == RESULT_TIMEOUT:
+        return "no answer (timeout)"
+    return _RESULT_NAMES.get(result, f"result {result}")
+
+
+def landed_state_name(value: int) -> str:
+    """MAV_LANDED_STATE name without its prefix (``ON_GROUND``, ``IN_AIR``, ...)."""
+    return _LANDED_NAMES.get(value, "UNDEFINED")
+
+
+@dataclass(slots=True)
+class PendingCommand:
+    """A COMMAND_LONG on its way: ``result`` is set (MAV_RESULT, or ``RESULT_TIMEOUT``) when done."""
+
+    command: int
+    params: tuple[float, ...]
+    attempts: int = 0
+    sent_wall_s: float = 0.0
+    timeout_s: float = COMMAND_TIMEOUT_S
+    result: int | None = None
+
+    @property
+    def done(self) -> bool:
+        return self.result is not None
+
+    @property
+    def accepted(self) -> bool:
+        return self.result == mavlink.MAV_RESULT_ACCEPTED
+
+
+@dataclass(slots=True)
+class VehicleStatus:
+    """What the vehicle's HEARTBEAT and EXTENDED_SYS_STATE say, updated as they arrive."""
+
+    autopilot: int = -1
+    mav_type: int = -1
+    armed: bool = False
+    mode: str = "UNKNOWN"
+    system_status: int = 0
+    landed_state: int = mavlink.MAV_LANDED_STATE_UNDEFINED
+    heartbeat_wall_s: float = 0.0
+    heartbeats: int = 0
+    status_texts: list[tuple[int, str]] = field(default_factory=list)
+
+
+def decode_param_value(msg) -> float | int:
+    """A PARAM_VALUE's value, decoding PX4's bytewise integer encoding (int bits in the float field)."""
+    if msg.param_type in (mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_REAL64):
+        return float(msg.param_value)
+    raw = struct.pack("<f", msg.param_value)
+    if msg.param_type in (mavlink.MAV_PARAM_TYPE_UINT8, mavlink.MAV_PARAM_TYPE_UINT16, mavlink.MAV_PARAM_TYPE_UINT32):
+        return struct.unpack("<I", raw)[0] & {1: 0xFF, 3: 0xFFFF}.get(msg.param_type, 0xFFFFFFFF)
+    value = struct.unpack("<i", raw)[0]
+    if msg.param_type == mavlink.MAV_PARAM_TYPE_INT8:
+        return (value & 0xFF) - 256 if value & 0x80 else value & 0xFF
+    if msg.param_type == mavlink.MAV_PARAM_TYPE_INT16:
+        return (value & 0xFFFF) - 65536 if value & 0x8000 else value & 0xFFFF
+    return value
+
+
+class Link:
+    """A MAVLink 2 link to one autopilot (the first one heard, or ``target_system``).
+
+    Args:
+        url: connection URL (see :mod:`annpd_cli.link.url`) or a parsed :class:`LinkUrl`.
+        source_system, source_component: our MAVLink ids (a ground station: 255/190).
+        target_system: talk only to this sysid; ``None`` = the first autopilot heard.
+        heartbeat_timeout_s: heartbeat gap after which waits raise :class:`HeartbeatLost`.
+        packet_hook: called as ``hook(packet_bytes)`` for every packet sent or received (the tlog).
+    """
+
+    def __init__(self, url: str | LinkUrl, *, source_system: int = 255, source_component: int = 190,
+                 target_system: int | None = None, heartbeat_timeout_s: float = 1.5,
+                 packet_hook: Callable[[bytes], None] | None = None) -> None:
+        self.url = url if isinstance(url, LinkUrl) else parse_url(url)
+        self.transport = open_transport(self.url)
+        self.mav = mavlink.MAVLink(self.transport, srcSystem=source_system, srcComponent=source_component)
+        self.mav.robust_parsing = True
+        self.target_system = target_system
+        self.target_component = 1
+        self.heartbeat_timeout_s = heartbeat_timeout_s
+        self.status = VehicleStatus()
+        self.messages: dict[str, object] = {}
+        self.sample_handler: Callable[[object], None] | None = None
+        self.bad_packets = 0
+        self._packet_hook = packet_hook
+        if packet_hook is not None:
+            self.mav.set_send_callback(lambda msg: packet_hook(msg.get_msgbuf()))
+        self._last_sample_ms: int | None = None
+        self._commands: list[PendingCommand] = []
+        self._outbox: list[PendingCommand] = []
+        self._params: dict[str, float | int] = {}
+        self._next_heartbeat_wall_s = 0.0
+        self._poll = select.poll()
+        self._poll.register(self.transport.fileno(), select.POLLIN)
+
+    # ------------------------------------------------------------------ receive
+    def pump(self, timeout_s: float = 0.0) -> int:
+        """Wait up to ``timeout_s`` for data, then handle everything waiting. Returns messages handled."""
+        now = time.monotonic()
+        if now >= self._next_heartbeat_wall_s:
+            self._next_heartbeat_wall_s = now + HEARTBEAT_PERIOD_S
+            self.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE)
+        if self._commands:
+            self._retry_commands(now)
+        handled = 0
+        ready = self._poll.poll(max(0.0, timeout_s) * 1000.0)
+        while ready:
+            data = self.transport.read()
+            if not data:
+                break
+            msgs = self.mav.parse_buffer(data)
+            if msgs:
+                for msg in msgs:
+                    self._dispatch(msg)
+                    handled += 1
+            ready = self._poll.poll(0)
+        return handled
+
+    def _dispatch(self, msg) -> None:
+        msg_type = msg.get_type()
+        if msg_type == "BAD_DATA":
+            self.bad_packets += 1
+            return
+        if self._packet_hook is not None:
+            self._packet_hook(msg.get_msgbuf())
+        sysid = msg.get_srcSystem()
+        if msg_type == "HEARTBEAT":
+            self._on_heartbeat(msg, sysid)
+            return
+        if sysid != self.target_system:
+            return
+        self.messages[msg_type] = msg
+        if msg_type == "LOCAL_POSITION_NED":
+            if msg.time_boot_ms != self._last_sample_ms:
+                self._last_sample_ms = msg.time_boot_ms
+                if self.sample_handler is not None:
+                    self.sample_handler(msg)
+        elif msg_type == "COMMAND_ACK":
+            self._on_command_ack(msg)
+        elif msg_type == "PARAM_VALUE":
+            self._params[msg.param_id] = decode_param_value(msg)
+        elif msg_type == "EXTENDED_SYS_STATE":
+            self.status.landed_state = msg.landed_state
+        elif msg_type == "STATUSTEXT":
+            self.status.status_texts.append((msg.severity, msg.text))
+
+    def _on_heartbeat(self, msg, sysid: int) -> None:
+        if msg.get_srcComponent() != self.target_component or msg.type in _NON_VEHICLE_TYPES:
+            return
+        if self.target_system is None:
+            self.target_system = sysid
+        if sysid != self.target_system:
+            return
+        self.messages["HEARTBEAT"] = msg
+        status = self.status
+        status.autopilot = msg.autopilot
+        status.mav_type = msg.type
+        status.armed = bool(msg.base_mode & px4.MAV_MODE_FLAG_SAFETY_ARMED)
+        status.mode = px4.mode_name(msg.custom_mode) if msg.autopilot == mavlink.MAV_AUTOPILOT_PX4 else f"custom {msg.custom_mode}"
+        status.system_status = msg.system_status
+        status.heartbeat_wall_s = time.monotonic()
+        status.heartbeats += 1
+
+    # ------------------------------------------------------------------ waiting
+    def heartbeat_age_s(self) -> float:
+        """Wall seconds since the vehicle's last heartbeat (inf before the first)."""
+        if not self.status.heartbeats:
+            return math.inf
+        return time.monotonic() - self.status.heartbeat_wall_s
+
+    def check_heartbeat(self) -> None:
+        """Raise :class:`HeartbeatLost` if the vehicle's heartbeat has stopped."""
+        if self.status.heartbeats and self.heartbeat_age_s() > self.heartbeat_timeout_s:
+            raise HeartbeatLost(f"heartbeat lost: nothing from the vehicle for {self.heartbeat_age_s():.1f} s")
+
+    def wait_until(self, condition: Callable[[], bool], timeout_s: float, what: str) -> None:
+        """Pump until ``condition()`` holds.
+
+        Raises:
+            LinkTimeout: ``what`` did not happen within ``timeout_s`` wall seconds.
+            HeartbeatLost: the vehicle went silent meanwhile.
+        """
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            remaining = deadline - time.monotonic()
+            if remaining <= 0.0:
+                raise LinkTimeout(f"timed out after {timeout_s:g} s waiting for {what}")
+            self.pump(min(remaining, 0.05))
+            self.check_heartbeat()
+
+    def wait_heartbeat(self, timeout_s: float = 10.0) -> VehicleStatus:
+        """Wait for the first heartbeat of an autopilot (compid 1) and adopt its sysid."""
+        self.wait_until(lambda: self.status.heartbeats > 0, timeout_s, f"a vehicle heartbeat on {self.url}")
+        return self.status
+
+    # ------------------------------------------------------------------ commands
+    def send_command(self, command: int, *params: float, before_next_setpoint: bool = False) -> PendingCommand:
+        """Send a COMMAND_LONG (missing params are NaN = unset, as MAVSDK sends for PX4).
+
+        With ``before_next_setpoint`` the command goes out right before the next setpoint, so that a
+        lockstepping vehicle applies it at a well-defined sample.
+        """
+        full = tuple(float(p) for p in params) + (math.nan,) * (7 - len(params))
+        pending = PendingCommand(command=command, params=full)
+        if before_next_setpoint:
+            self._outbox.append(pending)
+        else:
+            self._transmit(pending)
+        return pending
+
+    def command(self, command: int, *params: float, timeout_s: float = 10.0) -> int:
+        """Send a command and wait for its ACK; returns the MAV_RESULT (or ``RESULT_TIMEOUT``)."""
+        pending = self.send_command(command, *params, before_next_setpoint=self.sample_handler is not None)
+        self.wait_until(lambda: pending.done, timeout_s, f"the answer to command {command}")
+        return pending.result
+
+    def _transmit(self, pending: PendingCommand) -> None:
+        if self.target_system is None:
+            raise LinkError("no vehicle heard yet: cannot send a command")
+        p = pending.params
+        self.mav.command_long_send(self.target_system, self.target_component, pending.command,
+                                   min(pending.attempts, 255), *p)
+        pending.attempts += 1
+        pending.sent_wall_s = time.monotonic()
+        if pending not in self._commands:
+            self._commands.append(pending)
+
+    def _retry_commands(self, now: float) -> None:
+        for pending in list(self._commands):
+            if now - pending.sent_wall_s < pending.timeout_s:
+                continue
+            if pending.attempts > COMMAND_RETRIES:
+                pending.result = RESULT_TIMEOUT
+                self._commands.remove(pending)
+            else:
+                pending.timeout_s = COMMAND_TIMEOUT_S
+                self._transmit(pending)
+
+    def _on_command_ack(self, msg) -> None:
+        if msg.target_system not in (0, self.mav.srcSystem) or msg.target_component not in (0, self.mav.srcComponent):
+            return
+        for pending in self._commands:
+            if pending.command == msg.command:
+                if msg.result == mavlink.MAV_RESULT_IN_PROGRESS:
+                    pending.timeout_s = IN_PROGRESS_TIMEOUT_S
+                    pending.sent_wall_s = time.monotonic()
+                    return
+                pending.result = msg.result
+                self._commands.remove(pending)
+                return
+
+    def _flush_outbox(self) -> None:
+        outbox, self._outbox = self._outbox, []
+        for pending in outbox:
+            self._transmit(pending)
+
+    # ------------------------------------------------------------------ helpers
+    def read_param(self, name: str, timeout_s: float = 3.0) -> float | int:
+        """Read one parameter by name (PARAM_REQUEST_READ, retried every 0.5 s).
+
+        Raises:
+            LinkTimeout: no PARAM_VALUE for ``name`` arrived.
+        """
+        self._params.pop(name, None)
+        deadline = time.monotonic() + timeout_s
+        while name not in self._params:
+            if time.monotonic() >= deadline:
+                raise LinkTimeout(f"timed out after {timeout_s:g} s reading parameter {name}")
+            self.mav.param_request_read_send(self.target_system, self.target_component, name.encode(), -1)
+            retry_at = min(deadline, time.monotonic() + PARAM_RETRY_S)
+            try:
+                self.wait_until(lambda: name in self._params, max(0.0, retry_at - time.monotonic()), name)
+            except LinkTimeout:
+                continue
+        return self._params[name]
+
+    def set_message_interval(self, message_id: int, rate_hz: float) -> int:
+        """Ask for a stream rate (MAV_CMD_SET_MESSAGE_INTERVAL); ``rate_hz`` ≤ 0 disables it."""
+        interval_us = -1.0 if rate_hz <= 0 else 1e6 / rate_hz
+        return self.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, message_id, interval_us)
+
+    def set_mode(self, name: str, timeout_s: float = 10.0) -> int:
+        """Command a PX4 mode by name (``"OFFBOARD"``, ``"AUTO.LAND"``, ...); returns the MAV_RESULT."""
+        main, sub = px4.mode_ids(name)
+        base = px4.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (px4.MAV_MODE_FLAG_SAFETY_ARMED if self.status.armed else 0)
+        return self.command(mavlink.MAV_CMD_DO_SET_MODE, base, main, sub, timeout_s=timeout_s)
+
+    # ------------------------------------------------------------------ setpoints
+    def send_attitude_target(self, time_boot_ms: int, q_wxyz, thrust: float) -> None:
+        """SET_ATTITUDE_TARGET: attitude (NED→FRD) + normalised collective thrust, body rates ignored."""
+        if self._outbox:
+            self._flush_outbox()
+        self.mav.set_attitude_target_send(time_boot_ms, self.target_system, self.target_component,
+                                          0b0000_0111, q_wxyz, 0.0, 0.0, 0.0, thrust)
+
+    def send_position_target(self, time_boot_ms: int, position_ned_m, velocity_ned_mps, yaw_rad: float) -> None:
+        """SET_POSITION_TARGET_LOCAL_NED: position (+ velocity feed-forward when given) and yaw."""
+        if self._outbox:
+            self._flush_outbox()
+        # Ignore acceleration (64|128|256) and yaw rate (2048); velocity too (8|16|32) when not given.
+        mask = 0b1001_1100_0000 | (0 if velocity_ned_mps is not None else 0b0011_1000)
+        vx, vy, vz = velocity_ned_mps if velocity_ned_mps is not None else (0.0, 0.0, 0.0)
+        x, y, z = position_ned_m
+        self.mav.set_position_target_local_ned_send(time_boot_ms, self.target_system, self.target_component,
+                                                    mavlink.MAV_FRAME_LOCAL_NED, mask, x, y, z, vx, vy, vz,
+                                                    0.0, 0.0, 0.0, yaw_rad, 0.0)
+
+    def close(self) -> None:
+        """Close the transport."""
+        self.transport.close()
