@@ -1,0 +1,41 @@
+"""Position controllers: ANN-PD (the paper's), PID_pos and PID_FCU, behind one interface.
+
+Pure, deterministic and I/O-free. ``make_controller(name, hover_thrust, gains, seed)`` builds one;
+``reset()`` then ``update(t_s, reference, estimate) -> Setpoint`` once per state sample. Gains and
+their derivation from the authors' code: ``annpd_cli.control.gains``.
+"""
+
+from annpd_cli.control.ann import SlidingModeANN
+from annpd_cli.control.attitude import (
+    AccelerationToAttitude,
+    attitude_to_acceleration,
+    euler_to_quaternion,
+)
+from annpd_cli.control.controllers import (
+    CONTROLLER_NAMES,
+    AnnPdController,
+    FcuController,
+    PidPosController,
+    Setpoint,
+    make_controller,
+)
+from annpd_cli.control.gains import AnnParams, AttitudeParams, AxisGains, ControllerGains
+from annpd_cli.control.pid import PidAxis
+
+__all__ = [
+    "CONTROLLER_NAMES",
+    "AccelerationToAttitude",
+    "AnnParams",
+    "AnnPdController",
+    "AttitudeParams",
+    "AxisGains",
+    "ControllerGains",
+    "FcuController",
+    "PidAxis",
+    "PidPosController",
+    "Setpoint",
+    "SlidingModeANN",
+    "attitude_to_acceleration",
+    "euler_to_quaternion",
+    "make_controller",
+]

@@ -1,0 +1,305 @@
+"""The three position controllers behind one interface: ANN-PD, PID_pos and FCU (PID_FCU).
+
+Each is PX4 ``PositionControl`` style: pure, deterministic, no I/O; ``reset()`` then one
+``update(t_s, reference, estimate) -> Setpoint`` per state sample, with t_s the vehicle's clock.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from annpd_cli.control.ann import SlidingModeANN
+from annpd_cli.control.attitude import AccelerationToAttitude, euler_to_quaternion
+from annpd_cli.control.gains import AnnParams, ControllerGains
+from annpd_cli.control.pid import PidAxis
+from annpd_cli.state import Estimate, Quaternion, Reference, Vector3
+
+CONTROLLER_NAMES = ("annpd", "pid", "fcu")
+
+
+@dataclass(frozen=True, slots=True)
+class Setpoint:
+    """One control step's output, local NED / body FRD.
+
+    ``kind`` "attitude" (ANN-PD, PID_pos: send SET_ATTITUDE_TARGET with ``attitude_q_wxyz``,
+    body FRD → NED as MAVLink's q, and ``thrust``, normalised collective 0..1) or "position"
+    (FCU: send SET_POSITION_TARGET_LOCAL_NED with ``position_ned_m`` (m) and, when not None,
+    ``velocity_ned_mps`` (m/s) as feed-forward). ``yaw_rad`` is the commanded yaw in both kinds.
+    A "position" setpoint with ``position_ned_m`` None and zero velocity means "stop where you
+    are" (a fault before any valid reference). ``u_pd``, ``u_ann``, ``alpha`` are per-axis
+    (x, y, z NED) internals for the log: m/s², m/s², m/s³; None where the controller has none.
+    ``fault`` is None normally; otherwise it names the bad input and the output is the last safe
+    one (level at hover thrust, or stop, if there was none yet).
+    """
+
+    kind: str
+    attitude_q_wxyz: Quaternion | None = None
+    thrust: float | None = None
+    position_ned_m: Vector3 | None = None
+    velocity_ned_mps: Vector3 | None = None
+    yaw_rad: float = 0.0
+    u_pd: Vector3 | None = None
+    u_ann: Vector3 | None = None
+    alpha: Vector3 | None = None
+    fault: str | None = None
+
+
+def _non_finite_input(t_s: float, reference: Reference, estimate: Estimate | None) -> str | None:
+    """Name of the first non-finite input field, or None. ``estimate`` None = not used."""
+    if not math.isfinite(t_s):
+        return "t_s"
+    isf = math.isfinite
+    r = reference
+    for name, vec in (
+        ("reference.position_ned_m", r.position_ned_m),
+        ("reference.velocity_ned_mps", r.velocity_ned_mps),
+        ("reference.acceleration_ned_mps2", r.acceleration_ned_mps2),
+    ):
+        if not (isf(vec[0]) and isf(vec[1]) and isf(vec[2])):
+            return name
+    if not isf(r.yaw_rad):
+        return "reference.yaw_rad"
+    if estimate is not None:
+        for name, vec in (
+            ("estimate.position_ned_m", estimate.position_ned_m),
+            ("estimate.velocity_ned_mps", estimate.velocity_ned_mps),
+        ):
+            if not (isf(vec[0]) and isf(vec[1]) and isf(vec[2])):
+                return name
+    return None
+
+
+class _AccelerationController(ABC):
+    """Shared loop of the attitude-setpoint controllers: per-axis u (m/s²) → attitude + thrust.
+
+    Per axis (x, y, z NED): e = p_ref − p̂, ė = v_ref − v̂ (derivative on the estimator's
+    velocity; with the paper's v_ref = 0 it is −v̂, as the authors flew), u from the subclass,
+    then a_d = a_ref + u (the reference's acceleration feed-forward, zero for the paper's
+    references) → ``AccelerationToAttitude``. Yaw is passed through from the reference, as the
+    authors' ``safeY6`` does (the autopilot's attitude loop tracks it).
+
+    dt_s is the vehicle-clock time since the last valid step (0 on the first step after
+    ``reset``, so nothing is integrated or learnt from it). Faults (non-finite input, time going
+    backwards, a non-finite result from absurd finite inputs) leave dt's origin where it was and
+    return the last safe setpoint with ``fault`` set.
+    """
+
+    __slots__ = ("_gains", "_mapper", "_hover_thrust", "_last_t_s", "_last_setpoint")
+
+    def __init__(self, hover_thrust: float, gains: ControllerGains) -> None:
+        self._gains = gains
+        self._hover_thrust = hover_thrust
+        self._mapper = AccelerationToAttitude(hover_thrust, gains.attitude)
+        self._last_t_s: float | None = None
+        self._last_setpoint: Setpoint | None = None
+
+    def reset(self) -> None:
+        """Forget time, integrals and learning: the next update starts from scratch."""
+        self._last_t_s = None
+        self._last_setpoint = None
+
+    def update(self, t_s: float, reference: Reference, estimate: Estimate) -> Setpoint:
+        """One control step at vehicle time ``t_s`` (s); see the class docstring."""
+        bad = _non_finite_input(t_s, reference, estimate)
+        if bad is not None:
+            return self._hold(f"non-finite {bad}", reference.yaw_rad)
+        dt_s = 0.0 if self._last_t_s is None else t_s - self._last_t_s
+        if not (dt_s >= 0.0 and math.isfinite(dt_s)):
+            return self._hold("time went backwards", reference.yaw_rad)
+        pr, vr, ar = reference.position_ned_m, reference.velocity_ned_mps, reference.acceleration_ned_mps2
+        p, v = estimate.position_ned_m, estimate.velocity_ned_mps
+        ex, ey, ez = pr[0] - p[0], pr[1] - p[1], pr[2] - p[2]
+        edx, edy, edz = vr[0] - v[0], vr[1] - v[1], vr[2] - v[2]
+        result = self._axes(ex, ey, ez, edx, edy, edz, dt_s)
+        if result is None:
+            return self._hold("input out of range", reference.yaw_rad)
+        ux, uy, uz, u_pd, u_ann, alpha = result
+        yaw = reference.yaw_rad
+        q, thrust = self._mapper.compute(ar[0] + ux, ar[1] + uy, ar[2] + uz, yaw)
+        if not (math.isfinite(thrust) and all(math.isfinite(c) for c in q)):
+            return self._hold("non-finite attitude", yaw)
+        sp = Setpoint(
+            kind="attitude", attitude_q_wxyz=q, thrust=thrust, yaw_rad=yaw,
+            u_pd=u_pd, u_ann=u_ann, alpha=alpha,
+        )
+        self._last_t_s = t_s
+        self._last_setpoint = sp
+        return sp
+
+    @abstractmethod
+    def _axes(
+        self, ex: float, ey: float, ez: float, edx: float, edy: float, edz: float, dt_s: float
+    ) -> tuple[float, float, float, Vector3, Vector3 | None, Vector3 | None] | None:
+        """Per-axis control: (u_x, u_y, u_z, u_pd, u_ann, alpha), or None if a value is not
+        finite (checked before any state changes)."""
+
+    def _hold(self, reason: str, yaw_rad: float) -> Setpoint:
+        """The last safe setpoint with ``fault`` set; level at hover thrust if there is none."""
+        if self._last_setpoint is not None:
+            return replace(self._last_setpoint, fault=reason)
+        yaw = yaw_rad if math.isfinite(yaw_rad) else 0.0
+        return Setpoint(
+            kind="attitude", attitude_q_wxyz=euler_to_quaternion(0.0, 0.0, yaw),
+            thrust=self._hover_thrust, yaw_rad=yaw, fault=reason,
+        )
+
+
+def _all_finite(*values: float) -> bool:
+    """True if every value is finite."""
+    isf = math.isfinite
+    return all(isf(x) for x in values)
+
+
+class AnnPdController(_AccelerationController):
+    """ANN-PD (the paper's controller): per axis u = u_PD − u_ANN (eq 18), u_PD = kp·e + kd·ė
+    (eq 19), u_ANN from a ``SlidingModeANN`` trained online from scratch (eq 25, Algorithm 1).
+
+    Three independent networks (x, y, z NED), as the authors' code (their yaw network is
+    commented out). ``seed`` fixes the networks' initial weights (one child stream per axis).
+    """
+
+    __slots__ = ("_pd", "_ann")
+
+    def __init__(
+        self, hover_thrust: float, gains: ControllerGains | None = None, seed: int | None = None
+    ) -> None:
+        gains = gains or ControllerGains()
+        super().__init__(hover_thrust, gains)
+        self._pd = (PidAxis(gains.xy), PidAxis(gains.xy), PidAxis(gains.z))
+        seeds = np.random.SeedSequence(seed).spawn(3)
+        self._ann = tuple(
+            _make_ann(params, s) for params, s in zip((gains.ann_xy, gains.ann_xy, gains.ann_z), seeds)
+        )
+
+    @property
+    def networks(self) -> tuple[SlidingModeANN, SlidingModeANN, SlidingModeANN]:
+        """The x, y, z networks (read their ``weights`` and ``alpha``; do not update them)."""
+        return self._ann
+
+    def reset(self) -> None:
+        """Learn from scratch: α = α0 and the seeded initial weights on every axis."""
+        super().reset()
+        for ann in self._ann:
+            ann.reset()
+
+    def _axes(self, ex, ey, ez, edx, edy, edz, dt_s):
+        pdx, pdy, pdz = self._pd
+        upx, upy, upz = pdx.pd(ex, edx), pdy.pd(ey, edy), pdz.pd(ez, edz)
+        if not _all_finite(ex, ey, ez, edx, edy, edz, upx, upy, upz):
+            return None
+        nx, ny, nz = self._ann
+        uax = nx.update(ex, edx, upx, dt_s)
+        uay = ny.update(ey, edy, upy, dt_s)
+        uaz = nz.update(ez, edz, upz, dt_s)
+        return (
+            upx - uax, upy - uay, upz - uaz,
+            (upx, upy, upz), (uax, uay, uaz), (nx.alpha, ny.alpha, nz.alpha),
+        )
+
+
+def _make_ann(params: AnnParams, seed: np.random.SeedSequence) -> SlidingModeANN:
+    """A network with the given parameters."""
+    return SlidingModeANN(
+        params.n_hidden, params.alpha0_mps3, params.gamma_ps2, seed,
+        alpha_max=params.alpha_max_mps3, weight_max=params.weight_max_mps2,
+        boundary_layer=params.boundary_layer_mps2, alpha_leak=params.alpha_leak_per_s,
+        hidden=params.hidden,
+    )
+
+
+class PidPosController(_AccelerationController):
+    """PID_pos (the paper's first baseline): per axis u = kp·e + ki·∫e dt + kd·ė with the same
+    kp, kd as ANN-PD's PD part, the same attitude mapping, and ``gains.integrator`` ("unclamped",
+    the faithful default, or "clamped"). ``u_pd`` in the setpoint is the whole PID output."""
+
+    __slots__ = ("_pid",)
+
+    def __init__(self, hover_thrust: float, gains: ControllerGains | None = None) -> None:
+        gains = gains or ControllerGains()
+        super().__init__(hover_thrust, gains)
+        limit = gains.integral_limit_mps2 if gains.integrator == "clamped" else math.inf
+        self._pid = (
+            PidAxis(gains.xy, gains.integrator, limit),
+            PidAxis(gains.xy, gains.integrator, limit),
+            PidAxis(gains.z, gains.integrator, limit),
+        )
+
+    def reset(self) -> None:
+        """Forget time and the integrals."""
+        super().reset()
+        for pid in self._pid:
+            pid.reset()
+
+    def _axes(self, ex, ey, ez, edx, edy, edz, dt_s):
+        if not _all_finite(ex, ey, ez, edx, edy, edz):
+            return None
+        px, py, pz = self._pid
+        ux, uy, uz = px.update(ex, edx, dt_s), py.update(ey, edy, dt_s), pz.update(ez, edz, dt_s)
+        if not _all_finite(ux, uy, uz):
+            return None
+        return ux, uy, uz, (ux, uy, uz), None, None
+
+
+class FcuController:
+    """PID_FCU (the paper's second baseline): forwards the reference to the autopilot's own
+    position controller, which closes the loop.
+
+    The setpoint is the reference position and, when the reference carries a non-zero velocity
+    feed-forward, that velocity; the paper's references have none, as the authors' safeY6 mode 0
+    sent position only. The estimate is not used. A non-finite reference or time holds the last
+    setpoint (or, before any, "stop": zero velocity, no position) with ``fault`` set.
+    """
+
+    __slots__ = ("_last_setpoint",)
+
+    def __init__(self) -> None:
+        self._last_setpoint: Setpoint | None = None
+
+    def reset(self) -> None:
+        """Forget the last setpoint."""
+        self._last_setpoint = None
+
+    def update(self, t_s: float, reference: Reference, estimate: Estimate) -> Setpoint:
+        """One step: the position (+ velocity) setpoint for ``reference``."""
+        bad = _non_finite_input(t_s, reference, None)
+        if bad is not None:
+            if self._last_setpoint is not None:
+                return replace(self._last_setpoint, fault=f"non-finite {bad}")
+            yaw = reference.yaw_rad if math.isfinite(reference.yaw_rad) else 0.0
+            return Setpoint(
+                kind="position", velocity_ned_mps=(0.0, 0.0, 0.0), yaw_rad=yaw,
+                fault=f"non-finite {bad}",
+            )
+        v = reference.velocity_ned_mps
+        sp = Setpoint(
+            kind="position", position_ned_m=reference.position_ned_m,
+            velocity_ned_mps=v if (v[0] or v[1] or v[2]) else None, yaw_rad=reference.yaw_rad,
+        )
+        self._last_setpoint = sp
+        return sp
+
+
+def make_controller(
+    name: str, hover_thrust: float, gains: ControllerGains | None = None, seed: int | None = None
+) -> AnnPdController | PidPosController | FcuController:
+    """Build a controller by name: "annpd", "pid" (PID_pos) or "fcu" (PID_FCU).
+
+    ``hover_thrust`` is the vehicle's MPC_THR_HOVER (0..1); ``gains`` default to the one
+    documented set (``gains.py``). ``seed`` fixes ANN-PD's initial weights; "pid" and "fcu" have no
+    random state, so for them the seed has no effect (accepted so that a flight loop can pass its
+    seed whatever the controller).
+    """
+    gains = gains or ControllerGains()
+    if name == "annpd":
+        return AnnPdController(hover_thrust, gains, seed)
+    if name == "pid":
+        return PidPosController(hover_thrust, gains)
+    if name == "fcu":
+        if not 0.0 < hover_thrust < 1.0:
+            raise ValueError(f"hover_thrust must be in (0, 1), got {hover_thrust}")
+        return FcuController()
+    raise ValueError(f"unknown controller {name!r}; expected one of {CONTROLLER_NAMES}")

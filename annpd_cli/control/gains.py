@@ -1,0 +1,162 @@
+"""Every default gain and limit of the position controllers, in one place, with its derivation.
+
+All three controllers share these numbers and every mission uses the same set, as in the paper
+("the same gains for all scenarios"). Units: the control signal ``u`` of each axis is a desired
+acceleration in m/s² in local NED (reference/algorithm.md §3.2), so the gains are SI:
+
+- ``kp`` in s⁻² ((m/s²) per m), ``kd`` in s⁻¹ ((m/s²) per m/s), ``ki`` in s⁻³ ((m/s²) per m·s);
+- the ANN's learning rate ``alpha`` in m/s³ (the rate at which u_ANN may move), ``gamma`` in s⁻²
+  (α̇ = 2γ|u_PD|), the weight bound in m/s² (|u_ANN| never exceeds it).
+
+How the authors' unitless gains (andriyukr/controllers ``cfg/setPID.cfg``, ``cfg/setANN.cfg``)
+become these (reference/algorithm.md §3.1, §2.4):
+
+- Their ``u`` is mapped by ``safeY6.cpp`` to roll/pitch = u/π rad, i.e. a horizontal acceleration
+  g·tan(u/π) ≈ (g/π)·u = 3.12·u m/s², and to thrust = hover + u_z/7, i.e. a vertical acceleration
+  g·(u_z/7)/T_hover. T_hover = 0.35 is the Y6's hover fraction (reference/algorithm.md §5.1), so
+  the vertical factor is g/(7·0.35) = 4.0 m/s² per unit.
+- Their velocity estimate is twice the true velocity (``twist.linear.x += twist.linear.x``), so
+  their k_d acts as 2·k_d on the real velocity. The doubled value is the one they flew with, and
+  it is what gives the well-damped loops (ζ ≈ 0.75 horizontally, 0.71 vertically); the
+  un-doubled k_d would leave ζ ≈ 0.37, which is not the conservative PD the paper intends.
+- PID_pos adds only k_i = 0.1 (``PID.cpp`` constructor default; the paper says PID_pos has an
+  active integral term), converted with the same factors.
+- Their learning law runs once per odometry sample with a hard-coded dt = 1e-3 s; with the
+  100 Hz odometry of their ROS nodes (``PID.cpp`` and ``safeY6.cpp`` run at 100 Hz) code time runs
+  at λ = 100·1e-3 = 0.1 of real time. We integrate with the real sample period instead, so
+  α_ct = λ·α_code (then × the u→m/s² factor above) and γ_ct = λ²·γ_code (unit factors cancel in
+  γ). This keeps the authors' closed-loop behaviour while making it independent of the sample
+  rate; plugging α_code and γ_code in as continuous-time gains limit-cycles (§2.4, §7.1), which
+  ``tests/test_control_ann.py`` checks.
+- The weight bound (eq 21's B_W) is the acceleration the attitude mapping can deliver: g·tan(50°)
+  horizontally, g vertically (reference/algorithm.md §7.4); the authors' ±10 units would be
+  31-40 m/s², far past what the tilt and thrust limits pass through.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+GRAVITY_MPS2 = 9.80665
+"""Standard gravity, as PX4's CONSTANTS_ONE_G."""
+
+TILT_MAX_DEFAULT_RAD = math.radians(50.0)
+"""Tilt limit: the authors' 50° (``safeY6.cpp`` and their SITL ``MPC_TILTMAX_AIR 50``)."""
+
+THRUST_MIN_DEFAULT = 0.12
+"""Lowest normalised collective thrust, PX4's ``MPC_THR_MIN`` default."""
+
+THRUST_MAX_DEFAULT = 1.0
+"""Highest normalised collective thrust, PX4's ``MPC_THR_MAX`` default."""
+
+# The authors' unitless gains and their conversion (module docstring).
+_AUTHORS_KP_XY = 2.0
+_AUTHORS_KD_XY = 0.6
+_AUTHORS_KP_Z = 2.0
+_AUTHORS_KD_Z = 0.5
+_AUTHORS_KI = 0.1
+_AUTHORS_VELOCITY_FACTOR = 2.0  # their odometry velocity is doubled
+_AUTHORS_ALPHA0 = 0.1
+_AUTHORS_GAMMA = 1.0
+_AUTHORS_ALPHA_MAX = 10.0
+_AUTHORS_HOVER_THRUST = 0.35
+_XY_MPS2_PER_U = GRAVITY_MPS2 / math.pi
+_Z_MPS2_PER_U = GRAVITY_MPS2 / (7.0 * _AUTHORS_HOVER_THRUST)
+_CODE_TIME_PER_REAL_TIME = 100.0 * 1e-3  # 100 Hz odometry × the hard-coded dt of 1 ms
+
+ANN_WEIGHT_INIT_MAX = 1e-3
+"""Initial weights are drawn from U[0, 1e-3) m/s², the authors' ``rand()`` range: learning starts
+from (almost) nothing."""
+
+
+@dataclass(frozen=True, slots=True)
+class AxisGains:
+    """PD/PID gains of one axis: u = kp·e + ki·∫e dt + kd·ė, u in m/s²."""
+
+    kp_s2: float
+    """Proportional gain, (m/s²)/m."""
+    kd_s: float
+    """Derivative gain on ė = v_ref − v̂, (m/s²)/(m/s)."""
+    ki_s3: float
+    """Integral gain, (m/s²)/(m·s); used by PID_pos only."""
+
+
+@dataclass(frozen=True, slots=True)
+class AnnParams:
+    """Parameters of one axis' sliding-mode-trained network (see ``SlidingModeANN``)."""
+
+    alpha0_mps3: float
+    """Initial learning rate α(0), m/s³."""
+    gamma_ps2: float
+    """Learning rate of α (α̇ = 2γ|u_PD|), s⁻²."""
+    alpha_max_mps3: float
+    """Upper bound of α (eq 21 made concrete), m/s³; the lower bound is 0."""
+    weight_max_mps2: float
+    """Bound on every weight, hence on |u_ANN|, m/s²."""
+    n_hidden: int = 9
+    """Hidden neurons n2 (paper: 9)."""
+    boundary_layer_mps2: float = 0.0
+    """0 = the faithful hard sign(u_PD); > 0 = sat(u_PD/φ) with this φ (reduces chattering)."""
+    alpha_leak_per_s: float = 0.0
+    """0 = α only grows (faithful); > 0 = σ-modification α̇ = 2γ|u_PD| − leak·α."""
+    hidden: str = "code"
+    """Hidden layer: "code" (the authors': v_ji = 1, σ = saturation, so h̄ ≡ 1/n2) or
+    "logistic" (eq 17 with a logistic σ and fixed seeded v_ji ~ U[−1, 1])."""
+
+
+ANN_XY_DEFAULT = AnnParams(
+    alpha0_mps3=_CODE_TIME_PER_REAL_TIME * _AUTHORS_ALPHA0 * _XY_MPS2_PER_U,
+    gamma_ps2=_CODE_TIME_PER_REAL_TIME**2 * _AUTHORS_GAMMA,
+    alpha_max_mps3=_CODE_TIME_PER_REAL_TIME * _AUTHORS_ALPHA_MAX * _XY_MPS2_PER_U,
+    weight_max_mps2=GRAVITY_MPS2 * math.tan(TILT_MAX_DEFAULT_RAD),
+)
+"""Horizontal ANN: α0 = 0.031 m/s³, γ = 0.01 s⁻², α ≤ 3.12 m/s³, |w| ≤ 11.7 m/s²."""
+
+ANN_Z_DEFAULT = AnnParams(
+    alpha0_mps3=_CODE_TIME_PER_REAL_TIME * _AUTHORS_ALPHA0 * _Z_MPS2_PER_U,
+    gamma_ps2=_CODE_TIME_PER_REAL_TIME**2 * _AUTHORS_GAMMA,
+    alpha_max_mps3=_CODE_TIME_PER_REAL_TIME * _AUTHORS_ALPHA_MAX * _Z_MPS2_PER_U,
+    weight_max_mps2=GRAVITY_MPS2,
+)
+"""Vertical ANN: α0 = 0.040 m/s³, γ = 0.01 s⁻², α ≤ 4.0 m/s³, |w| ≤ g."""
+
+
+@dataclass(frozen=True, slots=True)
+class AttitudeParams:
+    """Limits and mode of the acceleration → attitude + thrust mapping (``attitude.py``)."""
+
+    tilt_max_rad: float = TILT_MAX_DEFAULT_RAD
+    thrust_min: float = THRUST_MIN_DEFAULT
+    thrust_max: float = THRUST_MAX_DEFAULT
+    mapping: str = "thrust_vector"
+    """"thrust_vector" (PX4 ``bodyzToAttitude``) or "small_angle" (the authors' ``safeY6``)."""
+
+
+@dataclass(frozen=True, slots=True)
+class ControllerGains:
+    """The one set of gains and limits every controller and mission uses.
+
+    The PD part is the same in ANN-PD and PID_pos; PID_pos adds only the integral.
+    ``integrator`` chooses PID_pos's integrator: "unclamped" is the faithful one (``PID.cpp`` has no
+    anti-windup, clamp or reset); "clamped" limits |ki·∫e| to ``integral_limit_mps2``.
+    """
+
+    xy: AxisGains = AxisGains(
+        kp_s2=_AUTHORS_KP_XY * _XY_MPS2_PER_U,
+        kd_s=_AUTHORS_KD_XY * _AUTHORS_VELOCITY_FACTOR * _XY_MPS2_PER_U,
+        ki_s3=_AUTHORS_KI * _XY_MPS2_PER_U,
+    )
+    """Horizontal: kp = 6.24 s⁻², kd = 3.75 s⁻¹, ki = 0.31 s⁻³."""
+    z: AxisGains = AxisGains(
+        kp_s2=_AUTHORS_KP_Z * _Z_MPS2_PER_U,
+        kd_s=_AUTHORS_KD_Z * _AUTHORS_VELOCITY_FACTOR * _Z_MPS2_PER_U,
+        ki_s3=_AUTHORS_KI * _Z_MPS2_PER_U,
+    )
+    """Vertical: kp = 8.0 s⁻², kd = 4.0 s⁻¹, ki = 0.40 s⁻³."""
+    ann_xy: AnnParams = ANN_XY_DEFAULT
+    ann_z: AnnParams = ANN_Z_DEFAULT
+    integrator: str = "unclamped"
+    integral_limit_mps2: float = GRAVITY_MPS2 * math.tan(TILT_MAX_DEFAULT_RAD)
+    """Bound on |ki·∫e| for the "clamped" integrator, m/s² (what the tilt limit can deliver)."""
+    attitude: AttitudeParams = field(default_factory=AttitudeParams)
