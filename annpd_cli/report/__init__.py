@@ -1,0 +1,24 @@
+"""Reports of logged flights: the metrics of Table 1, a rich table and Figs 6-10 (+ α).
+
+``report(log_dirs, out_dir)`` is ``annpd report LOGDIR...``; ``write_figures`` and
+``summary_table`` are the parts ``annpd compare`` reuses. ``tracking_metrics`` is the flight log's
+own (``annpd_cli.flightlog.metrics``), re-exported: reports depend on logs, never the reverse.
+"""
+
+from annpd_cli.flightlog.metrics import tracking_metrics
+from annpd_cli.report.figures import FIGURE_FILES, write_figures
+from annpd_cli.report.flights import CONTROLLER_NAMES, LoadedFlight, controller_label, load_flights
+from annpd_cli.report.tables import default_report_dir, report, summary_table
+
+__all__ = [
+    "CONTROLLER_NAMES",
+    "FIGURE_FILES",
+    "LoadedFlight",
+    "controller_label",
+    "default_report_dir",
+    "load_flights",
+    "report",
+    "summary_table",
+    "tracking_metrics",
+    "write_figures",
+]

@@ -1,0 +1,58 @@
+"""A logged flight loaded once for the figures and tables: its rows, windows and legend label."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from annpd_cli.flightlog import FlightRows, read_flight_csv, read_meta
+from annpd_cli.flightlog.metrics import FailureSegment, failure_segment, mission_mask, touchdown_index
+
+# How the paper names the three controllers (Table 1); unknown names are shown as they are.
+CONTROLLER_NAMES = {"annpd": "ANN-PD", "pid": "PID_pos", "fcu": "PID_FCU"}
+
+
+@dataclass(frozen=True)
+class LoadedFlight:
+    """One log directory read back.
+
+    ``mission`` is the mission-window mask (t = 0 to touchdown, ``flightlog.metrics``); ``failure``
+    the first motor failure or None; ``label`` the legend name, e.g. ``"ANN-PD s1"``.
+    """
+
+    log_dir: Path
+    meta: dict
+    rows: FlightRows
+    mission: np.ndarray
+    failure: FailureSegment | None
+    label: str
+
+
+def controller_label(controller: str, seed: int) -> str:
+    """The legend and column name of a flight: the paper's controller name and the seed."""
+    return f"{CONTROLLER_NAMES.get(controller, controller)} s{seed}"
+
+
+def unique_labels(labels: list[str]) -> list[str]:
+    """``labels`` with repeats numbered (``"ANN-PD s1"``, ``"ANN-PD s1 #2"``), so legends stay unambiguous."""
+    seen: dict[str, int] = {}
+    result = []
+    for label in labels:
+        seen[label] = seen.get(label, 0) + 1
+        result.append(label if seen[label] == 1 else f"{label} #{seen[label]}")
+    return result
+
+
+def load_flights(log_dirs: list[Path | str]) -> list[LoadedFlight]:
+    """Read every log directory (flight.csv and meta.json), in the given order."""
+    loaded = []
+    for log_dir in map(Path, log_dirs):
+        meta = read_meta(log_dir)
+        rows = read_flight_csv(log_dir)
+        mission = mission_mask(rows, touchdown_index(rows))
+        failure = failure_segment(rows, mission) if mission.any() else None
+        loaded.append((log_dir, meta, rows, mission, failure, controller_label(meta["controller"], meta["seed"])))
+    labels = unique_labels([item[-1] for item in loaded])
+    return [LoadedFlight(*item[:-1], label) for item, label in zip(loaded, labels)]

@@ -1,0 +1,40 @@
+"""annpd report: figures written for one and several flights, the table and the summaries."""
+
+from __future__ import annotations
+
+from rich.console import Console
+
+from annpd_cli.flightlog import build_summary
+from annpd_cli.report import FIGURE_FILES, default_report_dir, report, write_figures
+
+from test_flightlog_summary import write_synthetic_flight
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _assert_pngs(paths, names):
+    assert sorted(path.name for path in paths) == sorted(names)
+    for path in paths:
+        data = path.read_bytes()
+        assert data.startswith(PNG_SIGNATURE) and len(data) > 10_000, path
+
+
+def test_report_overlays_flights_writes_every_figure_and_a_table(tmp_path):
+    annpd = write_synthetic_flight(tmp_path / "logs", "annpd", 1, dip_m=0.5)
+    fcu = write_synthetic_flight(tmp_path / "logs", "fcu", 1, ann=False, error_ned_m=(0.0, 2.0, 0.0))
+    summaries, table = report([annpd, fcu], tmp_path / "out", dpi=60)
+    _assert_pngs(list((tmp_path / "out").iterdir()), FIGURE_FILES.values())
+    assert summaries == [build_summary(annpd), build_summary(fcu)]
+    console = Console(record=True, width=160)
+    console.print(table)
+    text = console.export_text()
+    assert "ANN-PD s1" in text and "PID_FCU s1" in text
+    assert table.caption == f"figures: {tmp_path / 'out'}"
+    assert "mean Euclidean error (m)" in text and "2.000" in text and "phase 4 land" in text
+    assert default_report_dir([annpd, fcu]) == (tmp_path / "logs" / "report").resolve()
+
+
+def test_flight_without_ann_skips_fig10_and_alpha(tmp_path):
+    fcu = write_synthetic_flight(tmp_path, "fcu", 3, ann=False, failure=False)
+    written = write_figures([fcu], tmp_path / "figures", dpi=60)
+    _assert_pngs(written, [FIGURE_FILES[key] for key in ("fig6", "fig7", "fig8", "fig9")])
