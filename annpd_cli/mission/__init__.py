@@ -1,0 +1,32 @@
+"""Mission files: TOML in, a validated :class:`Mission` and its time-parametrised :class:`Plan` out.
+
+Typical use (the flight loop)::
+
+    mission = load_mission("missions/paper.toml")   # raises MissionError (file:line: field: message)
+    plan = mission.plan(start_position_ned_m)        # where the vehicle is at mission t = 0
+    reference = plan.reference(t_s)                  # once per control step, NED
+
+Schema: issue 4, "Mission files"; decisions: ``loader.py`` (validation, defaults) and ``plan.py``
+(the two reference kinds, takeoff and landing).
+"""
+
+from annpd_cli.mission.errors import MissionError
+from annpd_cli.mission.loader import Mission, load_mission
+from annpd_cli.mission.model import FLIGHT_LIMITS, FlightLimits, Geofence, VehicleConfig
+from annpd_cli.mission.plan import LANDING_OVERSHOOT_M, MotorEvent, Plan, PlannedPhase
+from annpd_cli.mission.show import describe
+
+__all__ = [
+    "FLIGHT_LIMITS",
+    "LANDING_OVERSHOOT_M",
+    "FlightLimits",
+    "Geofence",
+    "Mission",
+    "MissionError",
+    "MotorEvent",
+    "Plan",
+    "PlannedPhase",
+    "VehicleConfig",
+    "describe",
+    "load_mission",
+]
