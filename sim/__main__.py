@@ -1,0 +1,163 @@
+"""``python -m sim``: run the built-in vehicle in the foreground (docs/contracts.md §2).
+
+Prints one "listening" line to stdout, then only errors; SIGINT or SIGTERM stops it with exit
+status 0 and the endpoint's counters on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import time
+from collections.abc import Sequence
+
+from sim.clock import Clock, ClockConfig
+from sim.mavlink import streams
+from sim.mavlink.endpoint import Endpoint, LinkConfig
+from sim.vehicle import Vehicle, VehicleConfig
+
+# PX4 SITL ports for instance N (ROMFS/px4fmu_common/init.d-posix/px4-rc.mavlink).
+OFFBOARD_LOCAL_PORT_BASE = 14580
+OFFBOARD_REMOTE_PORT_BASE = 14540
+OFFBOARD_REMOTE_PORT_LAST = 14549   # PX4 SITL sends instances above 9 to 14549
+GCS_LOCAL_PORT_BASE = 18570
+GCS_REMOTE_PORT = 14550
+MAX_STEPS_PER_TURN = 25             # receive at least every 50 ms of vehicle time
+MAX_WAIT_S = 0.05                   # wake at least this often (signals, pacing)
+
+
+def _speed(text: str) -> float | None:
+    if text == "max":
+        return None
+    try:
+        speed = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number or 'max': {text!r}") from None
+    if not speed > 0.0:
+        raise argparse.ArgumentTypeError(f"speed must be > 0: {text!r}")
+    return speed
+
+
+def _port(text: str) -> int:
+    port = int(text)
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"not a UDP port: {text!r}")
+    return port
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of docs/contracts.md §2."""
+    parser = argparse.ArgumentParser(
+        prog="python -m sim",
+        description="The built-in Y6 hexacopter: a PX4-like vehicle speaking MAVLink 2 over UDP "
+                    "on PX4 SITL's ports.")
+    parser.add_argument("--speed", type=_speed, default=1.0, metavar="1|N|max",
+                        help="vehicle seconds per wall second; 'max' = lockstep with the client "
+                             "(contracts §3); default 1")
+    parser.add_argument("--seed", type=int, default=1, help="seed of every random process; default 1")
+    parser.add_argument("--instance", type=int, default=0, metavar="N",
+                        help="PX4 SITL instance (-i N): shifts the ports by N, MAV_SYS_ID = N + 1; default 0")
+    parser.add_argument("--wind-mps", type=float, default=0.0, metavar="V",
+                        help="mean wind speed in m/s; default 0")
+    parser.add_argument("--wind-from-deg", type=float, default=0.0, metavar="D",
+                        help="direction the mean wind blows from, degrees clockwise from north; default 0")
+    parser.add_argument("--turbulence", choices=("none", "light", "moderate", "severe"), default="none",
+                        help="Dryden turbulence intensity (MIL-F-8785C); default none")
+    parser.add_argument("--mass-kg", type=float, default=None, metavar="M",
+                        help="real vehicle mass in kg (parameters keep the nominal 2.206 kg); default nominal")
+    parser.add_argument("--offboard-port", type=_port, default=None, metavar="P",
+                        help="UDP port the offboard link sends to (the client listens there); "
+                             "default 14540 + N")
+    parser.add_argument("--offboard-local-port", type=_port, default=None, metavar="P",
+                        help="UDP port the offboard link binds (0: the OS chooses); default 14580 + N")
+    parser.add_argument("--gcs-port", type=_port, default=None, metavar="P",
+                        help="UDP port the ground-station link sends to; default 14550")
+    parser.add_argument("--gcs-local-port", type=_port, default=None, metavar="P",
+                        help="UDP port the ground-station link binds (0: the OS chooses); default 18570 + N")
+    parser.add_argument("--no-noise", action="store_true",
+                        help="analytic runs: no turbulence, GPS/IMU noise or estimator lag")
+    return parser
+
+
+class _StopFlag:
+    """Set by SIGINT/SIGTERM; the loop notices within MAX_WAIT_S."""
+
+    def __init__(self) -> None:
+        self.stop = False
+
+    def __call__(self, signum: int, frame: object) -> None:
+        self.stop = True
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the vehicle until SIGINT/SIGTERM; returns the exit status (0)."""
+    args = build_parser().parse_args(argv)
+    if args.instance < 0:
+        build_parser().error("--instance must be >= 0")
+    stop = _StopFlag()
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
+
+    vehicle = Vehicle(VehicleConfig(
+        seed=args.seed, mass_kg=args.mass_kg, wind_speed_mps=args.wind_mps,
+        wind_from_deg=args.wind_from_deg, turbulence=args.turbulence, noise=not args.no_noise))
+    sysid = args.instance + 1
+    vehicle.params.set("MAV_SYS_ID", sysid)
+    offboard = LinkConfig(
+        "offboard",
+        OFFBOARD_LOCAL_PORT_BASE + args.instance if args.offboard_local_port is None else args.offboard_local_port,
+        min(OFFBOARD_REMOTE_PORT_BASE + args.instance, OFFBOARD_REMOTE_PORT_LAST)
+        if args.offboard_port is None else args.offboard_port,
+        streams.ONBOARD_RATES_HZ)
+    gcs = LinkConfig(
+        "gcs",
+        GCS_LOCAL_PORT_BASE + args.instance if args.gcs_local_port is None else args.gcs_local_port,
+        GCS_REMOTE_PORT if args.gcs_port is None else args.gcs_port,
+        streams.GCS_RATES_HZ)
+    clock = Clock(ClockConfig(speed=args.speed, step_s=vehicle.PHYSICS_DT_S), time.monotonic())
+    try:
+        endpoint = Endpoint(vehicle, (offboard, gcs), clock, sysid)
+    except OSError as exc:
+        print(f"sim: cannot bind: {exc}", file=sys.stderr)
+        return 1
+    speed_text = "max" if args.speed is None else f"{args.speed:g}"
+    off_link, gcs_link = endpoint.links
+    print(f"sim: listening offboard udp 127.0.0.1:{off_link.local_port} -> 127.0.0.1:{offboard.remote_port}, "
+          f"gcs udp 127.0.0.1:{gcs_link.local_port} -> 127.0.0.1:{gcs.remote_port}, "
+          f"sysid {sysid}, speed {speed_text}", flush=True)
+    wall_start_s = time.monotonic()
+    endpoint.publish()   # the t = 0 state
+    try:
+        _run(vehicle, endpoint, clock, stop)
+    finally:
+        endpoint.close()
+    wall_s = time.monotonic() - wall_start_s
+    vehicle_s = vehicle.time_us / 1e6
+    print(f"sim: stopped at vehicle t={vehicle_s:.3f} s after {wall_s:.3f} s wall "
+          f"({vehicle_s / wall_s if wall_s > 0 else 0.0:.1f}x); {endpoint.counters.summary()}",
+          file=sys.stderr, flush=True)
+    return 0
+
+
+def _run(vehicle: Vehicle, endpoint: Endpoint, clock: Clock, stop: _StopFlag) -> None:
+    """The one loop: receive, repeat what the clock holds at, step while the clock allows."""
+    monotonic = time.monotonic
+    while not stop.stop:
+        now = monotonic()
+        clock.update(now)
+        if clock.take_repeat(now):
+            endpoint.repeat()
+        endpoint.poll(min(clock.seconds_until_due(now), MAX_WAIT_S))
+        now = monotonic()
+        clock.update(now)
+        steps = 0
+        while steps < MAX_STEPS_PER_TURN and clock.may_step(now):
+            vehicle.step()
+            clock.on_step()
+            endpoint.publish()
+            steps += 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

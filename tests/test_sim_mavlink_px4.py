@@ -1,0 +1,129 @@
+"""PX4's encodings (sim.mavlink.px4) and the per-link stream schedule (sim.mavlink.streams)."""
+
+from __future__ import annotations
+
+import math
+import struct
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from sim.mavlink import px4, streams
+from sim.mavlink.streams import StreamSchedule
+
+
+@pytest.mark.parametrize(("main", "sub", "expected"), [
+    (1, 0, 65536), (2, 0, 131072), (3, 0, 196608), (6, 0, 393216), (7, 0, 458752),
+    (4, 1, 17039360), (4, 2, 33816576), (4, 3, 50593792), (4, 4, 67371008), (4, 5, 84148224),
+    (4, 6, 100925440),
+])
+def test_custom_mode_matches_px4_table(main, sub, expected):
+    assert px4.custom_mode(main, sub) == expected
+
+
+@pytest.mark.parametrize(("main", "armed", "expected"), [
+    (3, False, 81), (3, True, 209), (1, False, 81), (7, True, 209), (5, False, 65), (5, True, 193),
+    (4, False, 29), (4, True, 157), (6, False, 17), (6, True, 145),
+])
+def test_base_mode_matches_px4_table(main, armed, expected):
+    assert px4.base_mode(main, armed) == expected
+
+
+def test_base_mode_offboard_body_rates():
+    assert px4.base_mode(6, True, body_rate_offboard=True) == 129
+
+
+def test_requested_mode_custom_and_base_flags():
+    assert px4.requested_mode(1, 6, 0) == (6, 0)
+    assert px4.requested_mode(129, 4, 3) == (4, 3)
+    assert px4.requested_mode(1, 4, 0) == (4, 4)          # AUTO without sub mode = MISSION
+    assert px4.requested_mode(1, 3, 1) == (3, 1)          # POSCTL sub mode (ORBIT) is kept
+    assert px4.requested_mode(1, 6, 9) == (6, 0)          # other main modes ignore the sub mode
+    assert px4.requested_mode(4, 0, 0) == (4, 4)          # base flags: AUTO → MISSION
+    assert px4.requested_mode(64 | 8, 0, 0) == (3, 0)     # MANUAL + GUIDED → POSCTL
+    assert px4.requested_mode(64 | 16, 0, 0) == (7, 0)    # MANUAL + STABILIZE → STABILIZED
+    assert px4.requested_mode(64, 0, 0) == (1, 0)
+    assert px4.requested_mode(0, 6, 0) is None
+
+
+def test_int_param_is_bytewise():
+    wire, wire_type = px4.param_to_wire(1, is_int=True)
+    assert wire_type == px4.PARAM_TYPE_INT32
+    assert wire == pytest.approx(1.4e-45, rel=0.01)       # what MAVSDK sends for SYS_FAILURE_EN=1
+    assert struct.pack("<f", wire) == struct.pack("<i", 1)
+
+
+# Integers whose bits are a signalling float32 NaN (|v| near 2**31 or in -2**23..-2**22) lose their
+# quiet bit in a Python float, so they cannot cross pymavlink bytewise; no PX4 parameter has such values.
+@given(st.integers(min_value=-(2**22), max_value=2**30))
+def test_int_param_round_trip(value):
+    wire, wire_type = px4.param_to_wire(value, is_int=True)
+    wire = struct.unpack("<f", struct.pack("<f", wire))[0]   # as pymavlink packs it
+    assert px4.param_from_wire(wire, wire_type, is_int=True) == value
+
+
+@given(st.floats(width=32, allow_nan=False, allow_infinity=False))
+def test_float_param_round_trip(value):
+    wire, wire_type = px4.param_to_wire(value, is_int=False)
+    assert wire_type == px4.PARAM_TYPE_REAL32
+    assert px4.param_from_wire(wire, wire_type, is_int=False) == value
+
+
+def test_int_param_sent_as_real32_is_rounded_and_nan_refused():
+    assert px4.param_from_wire(2.0, px4.PARAM_TYPE_REAL32, is_int=True) == 2
+    assert px4.param_from_wire(math.nan, px4.PARAM_TYPE_REAL32, is_int=True) is None
+    assert px4.param_from_wire(math.inf, px4.PARAM_TYPE_REAL32, is_int=False) is None
+
+
+def test_param_id_helpers():
+    assert px4.param_id_bytes("SYS_FAILURE_EN") == b"SYS_FAILURE_EN"
+    assert px4.param_id_bytes("A" * 20) == b"A" * 16
+    assert px4.param_id_str(b"MPC_THR_HOVER") == "MPC_THR_HOVER"
+    assert px4.param_id_str("MPC_THR_HOVER\x00junk") == "MPC_THR_HOVER"
+
+
+def test_euler_from_quaternion_zyx():
+    # roll 10°, pitch 5°, yaw 30° (the MAVSDK check in ecosystem.md §2.3)
+    roll, pitch, yaw = px4.euler_from_quaternion(0.962318, 0.072859, 0.064509, 0.253917)
+    assert math.degrees(roll) == pytest.approx(10.0, abs=1e-3)
+    assert math.degrees(pitch) == pytest.approx(5.0, abs=1e-3)
+    assert math.degrees(yaw) == pytest.approx(30.0, abs=1e-3)
+
+
+STEP_US = 2000
+
+
+def test_schedule_default_rates_in_whole_steps():
+    schedule = StreamSchedule(streams.ONBOARD_RATES_HZ, STEP_US)
+    assert schedule.interval_us(streams.ATTITUDE) == 10_000
+    assert schedule.interval_us(streams.LOCAL_POSITION_NED) == 34_000   # 30 Hz → 16.67 → 17 steps
+    assert schedule.interval_us(streams.ACTUATOR_OUTPUT_STATUS) == -1   # on request only
+    sent = {msg_id: 0 for msg_id in streams.ONBOARD_RATES_HZ}
+    for step in range(500):   # one vehicle second
+        for msg_id in schedule.take_due(step):
+            sent[msg_id] += 1
+    assert sent[streams.ATTITUDE] == 100
+    assert sent[streams.HEARTBEAT] == 1
+    assert sent[streams.HOME_POSITION] == 1
+    assert sent[streams.LOCAL_POSITION_NED] == 30   # steps 0, 17, ..., 493
+
+
+def test_set_interval_rules():
+    schedule = StreamSchedule(streams.ONBOARD_RATES_HZ, STEP_US)
+    assert schedule.take_due(0)   # everything at t = 0
+    assert schedule.set_interval(streams.LOCAL_POSITION_NED, 20_000, step=3)   # 50 Hz
+    assert schedule.next_any_due <= 10
+    due_steps = [s for s in range(1, 60) if streams.LOCAL_POSITION_NED in schedule.take_due(s)]
+    assert due_steps == [10, 20, 30, 40, 50]   # one new interval after the last sample, no repeat
+    assert schedule.set_interval(streams.LOCAL_POSITION_NED, -1, step=60)
+    assert schedule.interval_us(streams.LOCAL_POSITION_NED) == -1
+    assert schedule.set_interval(streams.LOCAL_POSITION_NED, 0, step=61)       # back to default
+    assert schedule.interval_us(streams.LOCAL_POSITION_NED) == 34_000
+    assert schedule.set_interval(streams.ACTUATOR_OUTPUT_STATUS, 100_000, step=61)
+    assert streams.ACTUATOR_OUTPUT_STATUS in schedule.take_due(61)
+    assert schedule.set_interval(streams.ACTUATOR_OUTPUT_STATUS, 0, step=62)   # default = off
+    assert schedule.interval_us(streams.ACTUATOR_OUTPUT_STATUS) == -1
+    assert not schedule.set_interval(12345, 1000, step=62)                      # cannot stream it
+    assert schedule.set_interval(streams.ATTITUDE, 1, step=62)                  # rounds up to 1 step
+    assert schedule.interval_us(streams.ATTITUDE) == STEP_US
