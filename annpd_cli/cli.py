@@ -185,10 +185,56 @@ def mission_show_command(mission_file: Path = typer.Argument(..., help="Mission 
     Console(highlight=False).print(describe(_load_mission(mission_file)))
 
 
+@app.command("compare")
+def compare_command(
+    mission_file: Path = typer.Argument(..., help="Mission TOML file."),
+    controllers: str = typer.Option("annpd,pid,fcu", "--controllers", help="Comma-separated: annpd, pid, fcu."),
+    seeds: str = typer.Option("1-10", "--seeds", help="Seeds: 1-10, 3, or 1,4,7-9."),
+    jobs: int = typer.Option(os.cpu_count() or 1, "--jobs", help="Flights in parallel (default: the number of cores)."),
+    speed: str = typer.Option("max", "--speed", help="The built-in vehicle's speed: max (lockstep), N or 1."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default: logs/compare-<mission>)."),
+    json_out: bool = typer.Option(False, "--json", help="Print compare.json last on stdout."),
+) -> None:
+    """Fly every controller × seed on the built-in vehicle and print Table 1 beside the paper's."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from .compare import CompareError, compare_table, parse_seeds, run_compare
+
+    chosen = [c.strip() for c in controllers.split(",") if c.strip()]
+    unknown = [c for c in chosen if c not in CONTROLLERS]
+    if unknown or not chosen:
+        raise CliError(f"--controllers {controllers!r}: choose from {', '.join(CONTROLLERS)}", EXIT_BAD_INPUT)
+    if jobs < 1:
+        raise CliError(f"--jobs {jobs}: must be at least 1", EXIT_BAD_INPUT)
+    try:
+        seed_list = parse_seeds(seeds)
+    except CompareError as exc:
+        raise CliError(str(exc), EXIT_BAD_INPUT) from None
+    speed = _parse_speed(speed)
+    mission = _load_mission(mission_file)
+    out_dir = out if out is not None else Path("logs") / f"compare-{mission.name}"
+    total = len(chosen) * len(seed_list)
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=err_console, transient=True) as progress:
+        task = progress.add_task(f"flying {mission.name}", total=total)
+
+        def on_done(run) -> None:
+            progress.advance(task)
+            if run.error:
+                progress.console.print(f"{run.controller} seed {run.seed}: {run.error}", markup=False)
+
+        result = run_compare(mission_file, mission.name, chosen, seed_list, jobs, speed, out_dir, on_done=on_done)
+    console = Console(highlight=False)
+    console.print(compare_table(result))
+    console.print(f"compare.json and figures: {out_dir}")
+    if json_out:
+        print(json.dumps(result))
+
+
 @app.command("report")
 def report_command(
     log_dirs: list[Path] = typer.Argument(..., help="One or more flight log folders."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Folder for the figures (default: the first log folder)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder for the figures (default: report/ beside the logs)."),
     json_out: bool = typer.Option(False, "--json", help="Print the summaries as JSON last on stdout."),
 ) -> None:
     """Table 1 metrics and Figs 6-10 from flights already flown."""
@@ -197,11 +243,11 @@ def report_command(
     for path in log_dirs:
         if not (path / "flight.csv").is_file():
             raise CliError(f"{path}: not a flight log folder (no flight.csv)", EXIT_BAD_INPUT)
-    summaries, table, figures = report(log_dirs, out_dir=out)
-    console = Console(highlight=False)
-    console.print(table)
-    for figure in figures:
-        console.print(f"figure: {figure}")
+    try:
+        summaries, table = report(log_dirs, out_dir=out)
+    except (OSError, ValueError) as exc:
+        raise CliError(f"report: {exc}", EXIT_BAD_INPUT) from None
+    Console(highlight=False).print(table)
     if json_out:
         print(json.dumps(summaries if len(summaries) > 1 else summaries[0]))
 
@@ -237,6 +283,7 @@ def main() -> None:
     except (typer.Abort, KeyboardInterrupt):
         err_console.print("annpd: interrupted", markup=False)
         sys.exit(EXIT_INTERRUPTED)
+    sys.exit(status if isinstance(status, int) else 0)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,5 @@
+"""``python -m annpd_cli`` = the ``annpd`` command."""
+
+from .cli import main
+
+main()

@@ -1,0 +1,160 @@
+"""Start and stop the built-in vehicle (``python -m sim``) as a child process: the embedded default.
+
+``annpd_cli`` never imports ``sim``; it only runs it, the way a user runs PX4 SITL. The vehicle
+announces its ports on one stdout line (docs/contracts.md §2), which is read here.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import re
+import select
+import signal
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+# PX4 SITL's ports for instance N (ROMFS/px4fmu_common/init.d-posix/px4-rc.mavlink); instances
+# above 9 would collide with the ground-station port 14550, as in PX4, so we stop at 9.
+OFFBOARD_REMOTE_BASE = 14540
+OFFBOARD_LOCAL_BASE = 14580
+GCS_LOCAL_BASE = 18570
+GCS_REMOTE_PORT = 14550
+MAX_INSTANCE = 9
+
+_LISTENING = re.compile(
+    r"offboard udp [\d.]+:(?P<off_local>\d+) -> [\d.]+:(?P<off_remote>\d+), "
+    r"gcs udp [\d.]+:(?P<gcs_local>\d+) -> [\d.]+:(?P<gcs_remote>\d+), sysid (?P<sysid>\d+)"
+)
+
+
+class VehicleStartError(RuntimeError):
+    """The built-in vehicle could not be started; the message is one line."""
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleEndpoints:
+    """Where a running built-in vehicle talks: the client listens on ``offboard_port``."""
+
+    instance: int | None
+    offboard_port: int
+    offboard_local_port: int
+    gcs_port: int
+    gcs_local_port: int
+    sysid: int
+
+
+def _udp_port_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError as exc:
+            if exc.errno == errno.EADDRINUSE:
+                return False
+            raise
+    return True
+
+
+def vehicle_ports_free(instance: int) -> bool:
+    """True when the two UDP ports the vehicle of instance N binds (14580+N, 18570+N) are free."""
+    return _udp_port_free(OFFBOARD_LOCAL_BASE + instance) and _udp_port_free(GCS_LOCAL_BASE + instance)
+
+
+def candidate_instances(requested: int | None) -> list[int | None]:
+    """The instances to try, in order: exactly ``requested``, or 0-9 then ``None`` (OS-chosen ports).
+
+    Raises:
+        VehicleStartError: ``requested`` is outside 0-9.
+    """
+    if requested is None:
+        return [*range(MAX_INSTANCE + 1), None]
+    if not 0 <= requested <= MAX_INSTANCE:
+        raise VehicleStartError(f"--instance {requested} is outside 0-{MAX_INSTANCE}")
+    return [requested]
+
+
+class BuiltinVehicle:
+    """The built-in vehicle as a child process; a context manager that always stops it.
+
+    Args:
+        instance: PX4-SITL-style instance number (ports shift by N), or ``None`` for OS-chosen local
+            ports (sysid 1), used when instances 0-9 are all taken.
+        client_port: the UDP port the client already listens on; the vehicle's offboard link sends there.
+        speed: "1", "N" or "max" (lockstep).
+        vehicle_args: extra ``python -m sim`` arguments (seed, wind, mass) from the mission.
+        log_path: where the vehicle's stderr goes.
+    """
+
+    START_TIMEOUT_S = 20.0
+
+    def __init__(self, instance: int | None, client_port: int, speed: str, vehicle_args: list[str],
+                 log_path: Path | None = None) -> None:
+        self.instance = instance
+        placement = (["--instance", str(instance)] if instance is not None
+                     else ["--offboard-local-port", "0", "--gcs-local-port", "0"])
+        self.args = [sys.executable, "-m", "sim", *placement, "--offboard-port", str(client_port),
+                     "--speed", speed, *vehicle_args]
+        self.log_path = log_path
+        self.process: subprocess.Popen | None = None
+        self.endpoints: VehicleEndpoints | None = None
+
+    def start(self) -> VehicleEndpoints:
+        """Start the process and wait for its "listening" line.
+
+        Raises:
+            VehicleStartError: it exited or said nothing within the start timeout.
+        """
+        stderr = open(self.log_path, "wb") if self.log_path else subprocess.DEVNULL
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        try:
+            # Its own process group: a Ctrl-C in the terminal reaches annpd, which lands and then stops it.
+            self.process = subprocess.Popen(self.args, stdout=subprocess.PIPE, stderr=stderr, stdin=subprocess.DEVNULL,
+                                            env=env, start_new_session=True)
+        finally:
+            if stderr is not subprocess.DEVNULL:
+                stderr.close()
+        deadline = time.monotonic() + self.START_TIMEOUT_S
+        line = b""
+        while b"\n" not in line:
+            if self.process.poll() is not None:
+                raise VehicleStartError(f"the built-in vehicle exited with status {self.process.returncode} at start"
+                                        + (f" (see {self.log_path})" if self.log_path else ""))
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                self.stop()
+                raise VehicleStartError(f"the built-in vehicle did not start within {self.START_TIMEOUT_S:g} s")
+            ready, _, _ = select.select([self.process.stdout], [], [], min(remaining, 0.2))
+            if ready:
+                chunk = os.read(self.process.stdout.fileno(), 4096)
+                line += chunk
+        match = _LISTENING.search(line.decode(errors="replace"))
+        if match is None:
+            self.stop()
+            raise VehicleStartError(f"unexpected first line from the built-in vehicle: {line.decode(errors='replace').strip()!r}")
+        self.endpoints = VehicleEndpoints(
+            instance=self.instance,
+            offboard_port=int(match["off_remote"]), offboard_local_port=int(match["off_local"]),
+            gcs_port=int(match["gcs_remote"]), gcs_local_port=int(match["gcs_local"]), sysid=int(match["sysid"]))
+        return self.endpoints
+
+    def stop(self, timeout_s: float = 5.0) -> int | None:
+        """SIGTERM, then SIGKILL after ``timeout_s``; returns the exit status."""
+        if self.process is None or self.process.poll() is not None:
+            return None if self.process is None else self.process.returncode
+        self.process.send_signal(signal.SIGTERM)
+        try:
+            return self.process.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            return self.process.wait()
+
+    def __enter__(self) -> "BuiltinVehicle":
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()

@@ -1,0 +1,232 @@
+"""``annpd fly``: one mission, one controller, one vehicle, as a checklist.
+
+1. Start the built-in vehicle (no ``--connect``) or open the link to the given autopilot.
+2. Wait for its heartbeat; on a real vehicle run the preflight checks and ask for confirmation.
+3. Read ``MPC_THR_HOVER``, build the controller, ask for LOCAL_POSITION_NED at the mission's rate.
+4. Stream setpoints for 1 s of vehicle time (PX4 refuses OFFBOARD without them), switch to OFFBOARD, arm.
+5. Fly the phases; the runner fires the timed events; touchdown comes from EXTENDED_SYS_STATE.
+6. Disarm, write ``summary.json``, stop the built-in vehicle.
+Ctrl-C commands AUTO.LAND (hold when already landed) and stops streaming; a lost heartbeat leaves
+the vehicle to its own failsafe. The log is written row by row throughout.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from contextlib import ExitStack
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from ..control import make_controller
+from ..flightlog import FlightLog, build_summary
+from ..link import Link, LinkError, TransportError, result_name
+from ..mission import Mission, VehicleConfig
+from .builtin_vehicle import (OFFBOARD_REMOTE_BASE, BuiltinVehicle, VehicleStartError, candidate_instances,
+                              vehicle_ports_free)
+from .runner import MissionRunner
+
+PREFLIGHT_STREAM_S = 1.0       # vehicle seconds of setpoints before asking for OFFBOARD
+TOUCHDOWN_DISARM_TIMEOUT_S = 10.0
+MIN_BATTERY_PCT = 30.0
+
+
+class FlightAborted(RuntimeError):
+    """The flight could not start or had to stop; the message is one line."""
+
+
+class FlightInterrupted(FlightAborted):
+    """Ctrl-C: the vehicle was told to land (or hold) and streaming stopped."""
+
+
+@dataclass
+class FlyOptions:
+    """Everything ``annpd fly`` was asked to do (see ``annpd fly --help`` for each option)."""
+
+    mission: Mission
+    mission_path: Path
+    controller: str = "annpd"
+    connect: str | None = None
+    speed: str = "1"
+    instance: int | None = None
+    seed: int | None = None
+    log_dir: Path = Path("logs")
+    yes: bool = False
+    command_line: list[str] = field(default_factory=lambda: list(sys.argv))
+
+
+@dataclass
+class FlightOutcome:
+    """What a flight produced."""
+
+    log_dir: Path
+    summary: dict
+    interrupted: bool = False
+
+
+def fly(options: FlyOptions, say=print, confirm=None, view=None) -> FlightOutcome:
+    """Fly ``options.mission``; returns the outcome, raises :class:`FlightAborted` (or a link error).
+
+    Args:
+        say: where one-line progress messages go.
+        confirm: ``confirm(question) -> bool``, asked before arming a real vehicle (unless ``yes``).
+        view: the live display, called once per control step.
+    """
+    mission = options.mission
+    seed = options.seed if options.seed is not None else mission.vehicle.seed
+    builtin = options.connect is None
+    with ExitStack() as stack:
+        log = FlightLog.create(options.log_dir, mission.name, options.controller, seed,
+                               meta=_log_meta(options, builtin))
+        stack.callback(log.close)
+        if builtin:
+            link, vehicle = _start_builtin_vehicle(options, seed, log)
+            stack.callback(link.close)
+            stack.callback(vehicle.stop)
+            endpoints = vehicle.endpoints
+            instance = "ephemeral ports" if endpoints.instance is None else f"instance {endpoints.instance}"
+            say(f"built-in vehicle: {instance}, sysid {endpoints.sysid}, offboard port {endpoints.offboard_port}, "
+                f"ground-station port {endpoints.gcs_port} (annpd fail motor N --connect udpin://0.0.0.0:{endpoints.gcs_port})")
+            url = str(link.url)
+        else:
+            url = options.connect
+            if mission.vehicle != VehicleConfig():
+                say(f"{options.mission_path}: [vehicle] settings apply to the built-in vehicle only; ignored on {url}")
+            link = Link(url, packet_hook=log.tlog.write)
+            stack.callback(link.close)
+        status = link.wait_heartbeat(timeout_s=20.0 if builtin else 10.0)
+        if status.autopilot != mavlink.MAV_AUTOPILOT_PX4:
+            raise FlightAborted(f"the autopilot on {url} is not PX4 (MAV_AUTOPILOT {status.autopilot}); annpd flies PX4 only")
+        if not builtin:
+            _preflight_real_vehicle(link, mission, options, say, confirm)
+
+        hover_thrust = float(link.read_param("MPC_THR_HOVER"))
+        controller = make_controller(options.controller, hover_thrust=hover_thrust, seed=seed)
+        runner = MissionRunner(link, mission.plan, controller, "position" if options.controller == "fcu" else "attitude",
+                               log=log, geofence=mission.geofence, view=view)
+        link.sample_handler = runner.on_sample
+        _expect(link.set_message_interval(mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, mission.rate_hz),
+                "set the LOCAL_POSITION_NED rate")
+        needed = math.ceil(PREFLIGHT_STREAM_S * mission.rate_hz)
+        link.wait_until(lambda: runner.state.samples >= needed, 10.0, "state samples from the vehicle")
+
+        try:
+            _expect(link.set_mode("OFFBOARD"), "switch to OFFBOARD")
+            _expect(link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1), "arm")
+            link.wait_until(lambda: link.status.armed and link.status.mode == "OFFBOARD", 5.0,
+                            "the heartbeat to show OFFBOARD and armed")
+            say(f"armed in OFFBOARD: flying {mission.name} with {options.controller}")
+            runner.start_mission()
+            _fly_to_touchdown(link, runner, options)
+            runner.stream_idle()
+            _expect(link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0), "disarm")
+            link.wait_until(lambda: not link.status.armed, TOUCHDOWN_DISARM_TIMEOUT_S, "the vehicle to disarm")
+        except KeyboardInterrupt:
+            _land_or_hold(link, runner, say)
+            raise FlightInterrupted(f"interrupted: the vehicle was told to {'hold' if runner.state.touched_down else 'land'}; "
+                                    f"log in {log.path}") from None
+        finally:
+            link.sample_handler = None
+        summary = build_summary(log.path)
+        log.finish(summary)
+        return FlightOutcome(log_dir=log.path, summary=summary)
+
+
+def _log_meta(options: FlyOptions, builtin: bool) -> dict:
+    """What the log records before the first row: the plan as seen from home (the phases' times do
+    not depend on where exactly the vehicle stands at t = 0)."""
+    plan = options.mission.plan((0.0, 0.0, 0.0))
+    site = plan.landing_site_ned_m
+    return {
+        "mission_path": str(options.mission_path),
+        "vehicle": "builtin" if builtin else options.connect,
+        "speed": options.speed if builtin else "1",
+        "rate_hz": options.mission.rate_hz,
+        "landing_target_ne_m": [site[0], site[1]] if site is not None else None,
+        "failure_plan": [{"type": "motor_restore" if e.restore else "motor_failure", "motor": e.motor, "t_s": e.t_s}
+                         for e in plan.events],
+        "phases": [{"type": p.type, "t_start_s": p.t_start_s, "t_end_s": p.t_end_s} for p in plan.phases],
+        "duration_s": plan.duration_s,
+        "command_line": options.command_line,
+    }
+
+
+def _start_builtin_vehicle(options: FlyOptions, seed: int, log) -> tuple[Link, BuiltinVehicle]:
+    """Claim an instance by binding its client port first (race-free), then start the vehicle on it."""
+    for instance in candidate_instances(options.instance):
+        if instance is not None and not vehicle_ports_free(instance):
+            continue
+        port = 0 if instance is None else OFFBOARD_REMOTE_BASE + instance
+        try:
+            link = Link(f"udpin://127.0.0.1:{port}", packet_hook=log.tlog.write)
+        except TransportError:
+            continue
+        vehicle = BuiltinVehicle(instance, link.transport.local_port, options.speed,
+                                 options.mission.vehicle_args(seed), log_path=log.path / "vehicle.log")
+        try:
+            vehicle.start()
+        except VehicleStartError:
+            link.close()
+            raise
+        return link, vehicle
+    where = f"instance {options.instance}" if options.instance is not None else "any instance"
+    raise VehicleStartError(f"cannot start the built-in vehicle on {where}: its UDP ports are in use")
+
+
+def _fly_to_touchdown(link: Link, runner: MissionRunner, options: FlyOptions) -> None:
+    state = runner.state
+    while not state.touched_down:
+        link.pump(0.05)
+        link.check_heartbeat()
+        if not link.status.armed and state.started:
+            raise FlightAborted(f"the vehicle disarmed in flight at t = {state.t_s:.1f} s (mode {link.status.mode})")
+        if link.status.mode != "OFFBOARD":
+            raise FlightAborted(f"the vehicle left OFFBOARD for {link.status.mode} at t = {state.t_s:.1f} s")
+        if state.geofence_breached:
+            link.set_mode("AUTO.LAND")
+            raise FlightAborted(f"geofence left at t = {state.t_s:.1f} s: the vehicle was told to land")
+        if state.overran:
+            link.set_mode("AUTO.LAND")
+            raise FlightAborted(f"no touchdown {runner.overrun_s:g} s after the plan ended: the vehicle was told to land")
+
+
+def _land_or_hold(link: Link, runner: MissionRunner, say) -> None:
+    """Ctrl-C: land where it is (hold if already on the ground), stop streaming, never block long."""
+    link.sample_handler = None
+    mode = "AUTO.LOITER" if runner.state.touched_down or not link.status.armed else "AUTO.LAND"
+    try:
+        result = link.set_mode(mode, timeout_s=2.5)
+        say(f"interrupted: {mode} {result_name(result).lower()}")
+    except LinkError as exc:
+        say(f"interrupted: could not command {mode}: {exc}")
+
+
+def _expect(result: int, what: str) -> None:
+    if result != mavlink.MAV_RESULT_ACCEPTED:
+        raise FlightAborted(f"the vehicle refused to {what}: {result_name(result)}")
+
+
+def _preflight_real_vehicle(link: Link, mission: Mission, options: FlyOptions, say, confirm) -> None:
+    """The checks a person next to a real vehicle expects, then an explicit confirmation."""
+    status = link.status
+    if status.armed:
+        raise FlightAborted(f"the vehicle is already armed (mode {status.mode}); annpd takes off only from a disarmed vehicle")
+    link.wait_until(lambda: "LOCAL_POSITION_NED" in link.messages, 5.0, "a local position estimate (LOCAL_POSITION_NED)")
+    sys_status = link.messages.get("SYS_STATUS")
+    if sys_status is not None:
+        gps = mavlink.MAV_SYS_STATUS_SENSOR_GPS
+        if sys_status.onboard_control_sensors_present & gps and not sys_status.onboard_control_sensors_health & gps:
+            raise FlightAborted("the vehicle reports its GPS unhealthy")
+    battery = link.messages.get("BATTERY_STATUS")
+    if battery is not None and 0 <= battery.battery_remaining < MIN_BATTERY_PCT:
+        raise FlightAborted(f"battery at {battery.battery_remaining} %: below {MIN_BATTERY_PCT:g} %")
+    if mission.geofence.radius_m is None and mission.geofence.max_altitude_m is None:
+        raise FlightAborted(f"{options.mission_path}: a real vehicle needs a [geofence] in the mission")
+    lpn = link.messages["LOCAL_POSITION_NED"]
+    say(f"vehicle sysid {link.target_system}: PX4, mode {status.mode}, at N {lpn.x:.1f} E {lpn.y:.1f} "
+        f"alt {-lpn.z:.1f} m" + (f", battery {battery.battery_remaining} %" if battery is not None else ""))
+    if not options.yes:
+        if confirm is None or not confirm(f"Arm and fly '{mission.name}' with {options.controller} on {link.url}?"):
+            raise FlightAborted("not confirmed: nothing was armed")

@@ -1,0 +1,204 @@
+"""The per-sample heart of a flight: one control step, one setpoint and one log row per state sample.
+
+:class:`MissionRunner` is driven by the link (``Link.sample_handler``): every new LOCAL_POSITION_NED
+from the vehicle becomes an :class:`~annpd_cli.state.Estimate`, the mission plan gives the reference
+at that instant of mission time, the controller gives the setpoint, and the setpoint goes back
+stamped with the sample's ``time_boot_ms`` (which the built-in vehicle's lockstep waits for). Timed
+events (motor failures) are sent just before the setpoint of the sample at which they fall due. The
+runner never blocks; the flight task (:mod:`annpd_cli.flight.fly`) waits on its flags.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from ..link import Link, landed_state_name
+from ..state import Estimate, Reference
+
+FAILURE_UNIT_SYSTEM_MOTOR = 101
+FAILURE_TYPE_OK = 0
+FAILURE_TYPE_OFF = 1
+
+
+@dataclass(slots=True)
+class RunnerState:
+    """What the flight task watches (all times are mission time, seconds)."""
+
+    samples: int = 0
+    started: bool = False
+    t_s: float = -math.inf
+    phase: int = 0
+    touched_down: bool = False
+    geofence_breached: bool = False
+    overran: bool = False
+    last_error_m: float = 0.0
+
+
+class MissionRunner:
+    """Per-sample control, logging and event timing for one flight.
+
+    Args:
+        link: the link; the runner sends setpoints and event commands on it.
+        plan_factory: ``mission.plan``; called with the start position at mission t = 0.
+        controller: an ``annpd_cli.control`` controller (``reset()``, ``update(t_s, ref, est)``).
+        setpoint_kind: "attitude" or "position": what the controller sends, and so what the idle
+            setpoints before the mission and after touchdown are.
+        log: a ``FlightLog`` (``write_row(values)``) or ``None``.
+        geofence: object with ``contains(position_ned_m) -> bool`` or ``None``.
+        overrun_s: abort margin after the plan's duration, in mission seconds.
+        view: optional callable ``view(runner, estimate, reference, setpoint)`` for the live display.
+    """
+
+    def __init__(self, link: Link, plan_factory, controller, setpoint_kind: str, log=None, geofence=None,
+                 overrun_s: float = 60.0, view=None, fire_events: bool = True) -> None:
+        self.link = link
+        self.setpoint_kind = setpoint_kind
+        self.plan_factory = plan_factory
+        self.controller = controller
+        self.log = log
+        self.geofence = geofence
+        self.overrun_s = overrun_s
+        self.view = view
+        self.fire_events = fire_events
+        self.state = RunnerState()
+        self.plan = None
+        self.start_position_ned_m = None
+        self.failed_motors: set[int] = set()
+        self.event_log: list[tuple[float, str]] = []
+        self._start_requested = False
+        self._t0_s = 0.0
+        self._events: list = []
+        self._hold_reference: Reference | None = None
+        self._stream_idle = False
+
+    # ---------------------------------------------------------------- control from the flight task
+    def start_mission(self) -> None:
+        """Make the next sample mission t = 0 (call once OFFBOARD and armed are confirmed)."""
+        self._start_requested = True
+
+    def stream_idle(self) -> None:
+        """Stop controlling: stream idle setpoints (zero thrust / hold) until the link stops calling us."""
+        self._stream_idle = True
+
+    # ---------------------------------------------------------------- the sample handler
+    def on_sample(self, msg) -> None:
+        """Handle one LOCAL_POSITION_NED: estimate → reference → setpoint → log row."""
+        link = self.link
+        attitude = link.messages.get("ATTITUDE_QUATERNION")
+        q = (attitude.q1, attitude.q2, attitude.q3, attitude.q4) if attitude is not None else (1.0, 0.0, 0.0, 0.0)
+        t_vehicle_s = msg.time_boot_ms * 1e-3
+        estimate = Estimate(t_vehicle_s, (msg.x, msg.y, msg.z), (msg.vx, msg.vy, msg.vz), q)
+        state = self.state
+        state.samples += 1
+        events: list[str] = []
+
+        if self._start_requested and not state.started:
+            self._begin(estimate)
+        if state.started:
+            t_s = t_vehicle_s - self._t0_s
+            state.t_s = t_s
+            self._fire_due_events(t_s, events)
+            reference = self.plan.reference(t_s)
+            state.phase = self.plan.phase_at(t_s)
+            self._check_progress(t_s, estimate, events)
+        else:
+            reference = self._hold_reference or Reference(estimate.position_ned_m)
+            t_s = -math.inf
+
+        active = state.started and not state.touched_down and not self._stream_idle
+        if active:
+            setpoint = self.controller.update(t_vehicle_s, reference, estimate)
+            self._send(msg.time_boot_ms, setpoint, estimate)
+        else:
+            setpoint = None
+            self._send_idle(msg.time_boot_ms, estimate, reference)
+        if events:
+            self.event_log.extend((t_s, token) for token in events)
+        if self.log is not None:
+            self.log.write_row(self._row(msg.time_boot_ms, t_s, reference, estimate, setpoint, ";".join(events)))
+        if self.view is not None:
+            self.view(self, estimate, reference, setpoint)
+
+    def _begin(self, estimate: Estimate) -> None:
+        self.start_position_ned_m = estimate.position_ned_m
+        self.plan = self.plan_factory(estimate.position_ned_m)
+        self._events = list(self.plan.events) if self.fire_events else []
+        self._t0_s = estimate.t_s
+        self.controller.reset()
+        self.state.started = True
+
+    def _fire_due_events(self, t_s: float, tokens: list[str]) -> None:
+        while self._events and self._events[0].t_s <= t_s:
+            event = self._events.pop(0)
+            failure_type = FAILURE_TYPE_OK if event.restore else FAILURE_TYPE_OFF
+            self.link.send_command(mavlink.MAV_CMD_INJECT_FAILURE, FAILURE_UNIT_SYSTEM_MOTOR, failure_type,
+                                   event.motor, before_next_setpoint=True)
+            if event.restore:
+                self.failed_motors.discard(event.motor)
+                tokens.append(f"motor_restore:{event.motor}")
+            else:
+                self.failed_motors.add(event.motor)
+                tokens.append(f"motor_failure:{event.motor}")
+
+    def _check_progress(self, t_s: float, estimate: Estimate, tokens: list[str]) -> None:
+        state = self.state
+        plan = self.plan
+        if not state.touched_down and t_s >= plan.phases[-1].t_start_s and plan.phases[-1].type == "land" \
+                and self.link.status.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND:
+            state.touched_down = True
+            tokens.append("touchdown")
+        if self.geofence is not None and not state.geofence_breached and not self.geofence.contains(estimate.position_ned_m):
+            state.geofence_breached = True
+            tokens.append("geofence")
+        if t_s > plan.duration_s + self.overrun_s:
+            state.overran = True
+
+    # ---------------------------------------------------------------- output
+    def _send(self, time_boot_ms: int, setpoint, estimate: Estimate) -> None:
+        if setpoint.kind == "attitude":
+            self.link.send_attitude_target(time_boot_ms, setpoint.attitude_q_wxyz, setpoint.thrust)
+        else:
+            # No position (a fault before any valid reference) means "stop where you are".
+            position = setpoint.position_ned_m if setpoint.position_ned_m is not None else estimate.position_ned_m
+            self.link.send_position_target(time_boot_ms, position, setpoint.velocity_ned_mps, setpoint.yaw_rad)
+
+    def _send_idle(self, time_boot_ms: int, estimate: Estimate, reference: Reference) -> None:
+        if self.setpoint_kind == "position":
+            target = estimate.position_ned_m if self.state.touched_down else reference.position_ned_m
+            self.link.send_position_target(time_boot_ms, target, None, reference.yaw_rad)
+        else:
+            self.link.send_attitude_target(time_boot_ms, _level_q(reference.yaw_rad), 0.0)
+
+    def _row(self, time_boot_ms: int, t_s: float, reference: Reference, estimate: Estimate, setpoint, event: str) -> list:
+        rp, rv = reference.position_ned_m, reference.velocity_ned_mps
+        ep, ev = estimate.position_ned_m, estimate.velocity_ned_mps
+        status = self.link.status
+        phase = self.state.phase if self.state.started else 0
+        phase_type = self.plan.phases[phase - 1].type if phase else "preflight"
+        row = [time_boot_ms, t_s if self.state.started else None, phase, phase_type, status.mode, int(status.armed),
+               landed_state_name(status.landed_state),
+               rp[0], rp[1], rp[2], rv[0], rv[1], rv[2], ep[0], ep[1], ep[2], ev[0], ev[1], ev[2],
+               rp[0] - ep[0], rp[1] - ep[1], rp[2] - ep[2]]
+        self.state.last_error_m = math.sqrt((rp[0] - ep[0]) ** 2 + (rp[1] - ep[1]) ** 2 + (rp[2] - ep[2]) ** 2)
+        if setpoint is None:
+            row += [None] * 20
+        else:
+            row += _triple(setpoint.u_pd) + _triple(setpoint.u_ann) + _triple(setpoint.alpha)
+            row += list(setpoint.attitude_q_wxyz) if setpoint.attitude_q_wxyz is not None else [None] * 4
+            row.append(setpoint.thrust)
+            row += _triple(setpoint.position_ned_m) + _triple(setpoint.velocity_ned_mps)
+        row += [";".join(str(m) for m in sorted(self.failed_motors)), event,
+                setpoint.fault if setpoint is not None and setpoint.fault else ""]
+        return row
+
+
+def _triple(values) -> list:
+    return list(values) if values is not None else [None, None, None]
+
+
+def _level_q(yaw_rad: float) -> tuple[float, float, float, float]:
+    half = 0.5 * yaw_rad
+    return (math.cos(half), 0.0, 0.0, math.sin(half))
