@@ -43,8 +43,11 @@ def format_field(value: object) -> str:
     - text -> as is; quoted as RFC 4180 when it holds a comma or a quote. Line breaks become
       spaces, so a row is always one line (which is what makes a truncated last row detectable).
     """
-    if value is None:
-        return ""
+    # Exact-type dispatch first: a row is 45 fields at every control step, and the isinstance
+    # chain below costs several times more than the formatting itself.
+    formatter = _FORMATTERS.get(type(value))
+    if formatter is not None:
+        return formatter(value)
     if isinstance(value, (bool, np.bool_)):
         return "1" if value else "0"
     if isinstance(value, (int, np.integer)):
@@ -54,12 +57,25 @@ def format_field(value: object) -> str:
         return float.__repr__(float(value))
     if isinstance(value, (list, tuple)):
         return EVENT_SEPARATOR.join(format_field(item) for item in value)
-    text = str(value)
+    return _format_text(str(value))
+
+
+def _format_text(text: str) -> str:
+    """``text`` as one CSV field: line breaks to spaces, RFC 4180 quotes when needed."""
     if "\n" in text or "\r" in text:
         text = text.replace("\r\n", " ").replace("\n", " ").replace("\r", " ")
     if "," in text or '"' in text:
         text = '"' + text.replace('"', '""') + '"'
     return text
+
+
+_FORMATTERS = {
+    float: float.__repr__,
+    str: _format_text,
+    type(None): lambda _: "",
+    bool: lambda value: "1" if value else "0",
+    int: int.__repr__,
+}
 
 
 def format_row(values: Sequence[object]) -> bytes:
@@ -71,7 +87,7 @@ def format_row(values: Sequence[object]) -> bytes:
         raise ValueError(
             f"a flight.csv row needs {len(FLIGHT_CSV_COLUMNS)} values, got {len(values)}"
         )
-    return (",".join([format_field(v) for v in values]) + "\n").encode()
+    return (",".join([format_field(value) for value in values]) + "\n").encode()
 
 
 HEADER_LINE: bytes = (",".join(FLIGHT_CSV_COLUMNS) + "\n").encode()

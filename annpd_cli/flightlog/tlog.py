@@ -2,7 +2,8 @@
 
 This is the format MAVProxy writes and MAVExplorer, QGroundControl and pymavlink
 (``mavutil.mavlink_connection("x.tlog")``) read: the 8-byte timestamp is the wall clock in
-microseconds since the Unix epoch, then the packet bytes exactly as they went over the link.
+microseconds since the Unix epoch, then the packet bytes exactly as they went over the link
+(QGroundControl's "MAVLink log format", docs/en/qgc-dev-guide/file_formats/mavlink.md).
 pymavlink's own ``setup_logfile`` writes nothing on UDP links and never logs sent packets
 (reference/ecosystem.md §3), so the flight loop feeds this writer from both directions itself.
 """

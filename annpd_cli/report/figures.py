@@ -230,7 +230,7 @@ def _fig9_speed_acceleration(plot: _FigureInput) -> Figure:
     )
 
 
-def _per_axis(plot: _FigureInput, title: str, prefix: str, ylabel: str) -> Figure | None:
+def _per_axis(plot: _FigureInput, title: str, prefix: str, ylabel: str, unit: str) -> Figure | None:
     """x, y, z panels of ``<prefix>x`` etc. for the flights that logged them; None if none did."""
     logged = [flight for flight in plot.flights if np.isfinite(_window(flight, f"{prefix}x")).any()]
     if not logged:
@@ -239,17 +239,17 @@ def _per_axis(plot: _FigureInput, title: str, prefix: str, ylabel: str) -> Figur
         replace(plot, flights=logged),
         title,
         [
-            (f"{ylabel} {axis} ({direction})", lambda f, axis=axis: _window(f, f"{prefix}{axis}"), None)
+            (f"{ylabel} {axis} ({direction}, {unit})", lambda f, axis=axis: _window(f, f"{prefix}{axis}"), None)
             for axis, direction in (("x", "north"), ("y", "east"), ("z", "down"))
         ],
     )
 
 
 def _fig10_ann_output(plot: _FigureInput) -> Figure | None:
-    """Fig 10: the ANN's control output u_ANN per axis, in the controller's units (NED)."""
-    return _per_axis(plot, f"Fig. 10  ANN control output, mission '{plot.mission_name}'", "u_ann_", "u_ANN")
+    """Fig 10: the ANN's control output u_ANN per axis, a NED acceleration (annpd_cli.control.ann)."""
+    return _per_axis(plot, f"Fig. 10  ANN control output, mission '{plot.mission_name}'", "u_ann_", "u_ANN", "m/s²")
 
 
 def _alpha(plot: _FigureInput) -> Figure | None:
-    """The ANN's adaptive learning rate α per axis."""
-    return _per_axis(plot, f"ANN learning rate α, mission '{plot.mission_name}'", "alpha_", "α")
+    """The ANN's adaptive learning rate α per axis, m/s³ (annpd_cli.control.ann)."""
+    return _per_axis(plot, f"ANN learning rate α, mission '{plot.mission_name}'", "alpha_", "α", "m/s³")
