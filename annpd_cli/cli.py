@@ -60,6 +60,19 @@ def _load_mission(path: Path):
         raise CliError(str(exc), EXIT_BAD_INPUT) from None
 
 
+def _load_key(path: Optional[Path], require_signing: bool) -> bytes | None:
+    from .link import SigningKeyError, load_signing_key
+
+    if path is None:
+        if require_signing:
+            raise CliError("--require-signing needs --signing-key FILE", EXIT_BAD_INPUT)
+        return None
+    try:
+        return load_signing_key(path)
+    except SigningKeyError as exc:
+        raise CliError(str(exc), EXIT_BAD_INPUT) from None
+
+
 def _parse_speed(speed: str) -> str:
     if speed == "max":
         return speed
@@ -84,6 +97,8 @@ def fly_command(
     json_out: bool = typer.Option(False, "--json", help="Print summary.json last on stdout."),
     quiet: bool = typer.Option(False, "--quiet", help="Only the result."),
     yes: bool = typer.Option(False, "--yes", help="Arm a real vehicle without asking."),
+    signing_key: Optional[Path] = typer.Option(None, "--signing-key", help="MAVLink 2 signing key file (32 bytes, 64 hex digits, or a passphrase hashed with SHA-256 as MAVProxy does)."),
+    require_signing: bool = typer.Option(False, "--require-signing", help="With --signing-key: refuse a vehicle whose messages are not signed with it."),
 ) -> None:
     """Fly a mission on the built-in vehicle or a real PX4."""
     from .flight.builtin_vehicle import VehicleStartError
@@ -102,11 +117,13 @@ def fly_command(
             parse_url(connect)
         except LinkUrlError as exc:
             raise CliError(f"--connect: {exc}", EXIT_BAD_INPUT) from None
+    key = _load_key(signing_key, require_signing)
     mission = _load_mission(mission_file)
     out = Console(highlight=False)
     say = (lambda text: None) if quiet else (lambda text: err_console.print(text, markup=False))
     options = FlyOptions(mission=mission, mission_path=mission_file, controller=controller, connect=connect,
-                         speed=speed, instance=instance, seed=seed, log_dir=log_dir, yes=yes)
+                         speed=speed, instance=instance, seed=seed, log_dir=log_dir, yes=yes,
+                         signing_key=key, require_signing=require_signing)
     live = None
     if quiet:
         view = None
@@ -148,6 +165,8 @@ def fail_motor_command(
     restore: bool = typer.Option(False, "--restore", help="Restore the motor instead of stopping it."),
     sysid: Optional[int] = typer.Option(None, "--sysid", help="Target system id (default: the first autopilot heard)."),
     timeout_s: float = typer.Option(10.0, "--timeout", help="Seconds to wait for the vehicle's heartbeat."),
+    signing_key: Optional[Path] = typer.Option(None, "--signing-key", help="MAVLink 2 signing key file (as annpd fly)."),
+    require_signing: bool = typer.Option(False, "--require-signing", help="With --signing-key: refuse an unsigned vehicle."),
 ) -> None:
     """Stop (or restore) one motor of a running vehicle with MAV_CMD_INJECT_FAILURE."""
     from .failure import FailureRefused, inject_motor_failure
@@ -155,9 +174,11 @@ def fail_motor_command(
 
     if not 1 <= motor <= 6:
         raise CliError(f"motor {motor}: a Y6 has motors 1-6", EXIT_BAD_INPUT)
+    key = _load_key(signing_key, require_signing)
     try:
         message = inject_motor_failure(connect, motor, restore=restore, target_system=sysid, timeout_s=timeout_s,
-                                       warn=lambda text: err_console.print(f"warning: {text}", markup=False))
+                                       warn=lambda text: err_console.print(f"warning: {text}", markup=False),
+                                       signing_key=key, require_signing=require_signing)
     except LinkUrlError as exc:
         raise CliError(f"--connect: {exc}", EXIT_BAD_INPUT) from None
     except FailureRefused as exc:

@@ -32,7 +32,8 @@ def _read_int_param(link: Link, name: str) -> int | None:
 
 
 def inject_motor_failure(url: str, motor: int, restore: bool = False, target_system: int | None = None,
-                         timeout_s: float = 10.0, warn=print) -> str:
+                         timeout_s: float = 10.0, warn=print, signing_key: bytes | None = None,
+                         require_signing: bool = False) -> str:
     """Stop (``restore=False``) or restore one motor; returns the vehicle's answer in words.
 
     Args:
@@ -41,11 +42,13 @@ def inject_motor_failure(url: str, motor: int, restore: bool = False, target_sys
         target_system: sysid to address; ``None`` = the first autopilot heard.
         timeout_s: how long to wait for the vehicle's heartbeat.
         warn: where warnings go (one line each).
+        signing_key, require_signing: MAVLink 2 signing, as :class:`~annpd_cli.link.Link`.
 
     Raises:
         FailureRefused: ``SYS_FAILURE_EN`` is 0 or the vehicle did not accept the command.
     """
-    link = Link(url, source_component=SOURCE_COMPONENT, target_system=target_system)
+    link = Link(url, source_component=SOURCE_COMPONENT, target_system=target_system, signing_key=signing_key,
+                require_signing=require_signing)
     try:
         link.wait_heartbeat(timeout_s)
         failure_enabled = _read_int_param(link, "SYS_FAILURE_EN")

@@ -54,6 +54,8 @@ class FlyOptions:
     seed: int | None = None
     log_dir: Path = Path("logs")
     yes: bool = False
+    signing_key: bytes | None = None
+    require_signing: bool = False
     command_line: list[str] = field(default_factory=lambda: list(sys.argv))
 
 
@@ -94,7 +96,8 @@ def fly(options: FlyOptions, say=print, confirm=None, view=None) -> FlightOutcom
             url = options.connect
             if mission.vehicle != VehicleConfig():
                 say(f"{options.mission_path}: [vehicle] settings apply to the built-in vehicle only; ignored on {url}")
-            link = Link(url, packet_hook=log.tlog.write)
+            link = Link(url, packet_hook=log.tlog.write, signing_key=options.signing_key,
+                        require_signing=options.require_signing)
             stack.callback(link.close)
         status = link.wait_heartbeat(timeout_s=20.0 if builtin else 10.0)
         if status.autopilot != mavlink.MAV_AUTOPILOT_PX4:
@@ -160,11 +163,18 @@ def _start_builtin_vehicle(options: FlyOptions, seed: int, log) -> tuple[Link, B
             continue
         port = 0 if instance is None else OFFBOARD_REMOTE_BASE + instance
         try:
-            link = Link(f"udpin://127.0.0.1:{port}", packet_hook=log.tlog.write)
+            link = Link(f"udpin://127.0.0.1:{port}", packet_hook=log.tlog.write, signing_key=options.signing_key,
+                        require_signing=options.require_signing)
         except TransportError:
             continue
-        vehicle = BuiltinVehicle(instance, link.transport.local_port, options.speed,
-                                 options.mission.vehicle_args(seed), log_path=log.path / "vehicle.log")
+        vehicle_args = options.mission.vehicle_args(seed)
+        if options.signing_key is not None:
+            key_file = log.path / "signing.key"  # the vehicle reads the same key; 0600 like PX4's key file
+            key_file.touch(mode=0o600)
+            key_file.write_bytes(options.signing_key)
+            vehicle_args += ["--signing-key", str(key_file)]
+        vehicle = BuiltinVehicle(instance, link.transport.local_port, options.speed, vehicle_args,
+                                 log_path=log.path / "vehicle.log")
         try:
             vehicle.start()
         except VehicleStartError:

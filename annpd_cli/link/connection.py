@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as mavlink
 
 from . import px4
+from .signing import signing_timestamp_now
 from .transport import open_transport
 from .url import LinkUrl, parse_url
 
@@ -123,15 +124,27 @@ class Link:
         target_system: talk only to this sysid; ``None`` = the first autopilot heard.
         heartbeat_timeout_s: heartbeat gap after which waits raise :class:`HeartbeatLost`.
         packet_hook: called as ``hook(packet_bytes)`` for every packet sent or received (the tlog).
+        signing_key: 32-byte MAVLink 2 signing key: everything we send is signed.
+        require_signing: with a key, drop every unsigned or wrongly signed message (otherwise
+            unsigned ones are accepted, wrongly signed ones still dropped).
     """
 
     def __init__(self, url: str | LinkUrl, *, source_system: int = 255, source_component: int = 190,
                  target_system: int | None = None, heartbeat_timeout_s: float = 1.5,
-                 packet_hook: Callable[[bytes], None] | None = None) -> None:
+                 packet_hook: Callable[[bytes], None] | None = None, signing_key: bytes | None = None,
+                 require_signing: bool = False) -> None:
         self.url = url if isinstance(url, LinkUrl) else parse_url(url)
         self.transport = open_transport(self.url)
         self.mav = mavlink.MAVLink(self.transport, srcSystem=source_system, srcComponent=source_component)
         self.mav.robust_parsing = True
+        if signing_key is not None:
+            signing = self.mav.signing
+            signing.secret_key = signing_key
+            signing.sign_outgoing = True
+            signing.timestamp = signing_timestamp_now()
+            signing.allow_unsigned_callback = None if require_signing else (lambda mav, msg_id: True)
+        self.require_signing = signing_key is not None and require_signing
+        self.rejected_signatures = 0
         self.target_system = target_system
         self.target_component = 1
         self.heartbeat_timeout_s = heartbeat_timeout_s
@@ -176,7 +189,10 @@ class Link:
     def _dispatch(self, msg) -> None:
         msg_type = msg.get_type()
         if msg_type == "BAD_DATA":
-            self.bad_packets += 1
+            if msg.reason == "Invalid signature":
+                self.rejected_signatures += 1
+            else:
+                self.bad_packets += 1
             return
         if self._packet_hook is not None:
             self._packet_hook(msg.get_msgbuf())
@@ -247,7 +263,13 @@ class Link:
 
     def wait_heartbeat(self, timeout_s: float = 10.0) -> VehicleStatus:
         """Wait for the first heartbeat of an autopilot (compid 1) and adopt its sysid."""
-        self.wait_until(lambda: self.status.heartbeats > 0, timeout_s, f"a vehicle heartbeat on {self.url}")
+        try:
+            self.wait_until(lambda: self.status.heartbeats > 0, timeout_s, f"a vehicle heartbeat on {self.url}")
+        except LinkTimeout:
+            if self.rejected_signatures:
+                raise LinkTimeout(f"the vehicle on {self.url} is not signed with our key: {self.rejected_signatures} "
+                                  "unsigned or wrongly signed messages dropped") from None
+            raise
         return self.status
 
     # ------------------------------------------------------------------ commands

@@ -1,0 +1,49 @@
+"""MAVLink 2 signing keys from a file, in the three forms users have.
+
+A key file holds 32 raw bytes, or 64 hexadecimal digits, or else a passphrase, which is hashed with
+SHA-256 exactly as MAVProxy's ``signing setup`` does (``MAVProxy/modules/mavproxy_signing.py``), so
+one passphrase gives the same key in annpd, MAVProxy and the built-in vehicle.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+import time
+from pathlib import Path
+
+KEY_LENGTH = 32
+_HEX_KEY = re.compile(rb"\s*([0-9a-fA-F]{64})\s*")
+# Signing timestamps count 10 µs ticks since 2015-01-01 00:00 UTC (MAVLink 2 signing spec).
+SIGNING_EPOCH_UNIX_S = 1420070400
+
+
+class SigningKeyError(ValueError):
+    """The key file is missing, empty or unreadable; the message names the file."""
+
+
+def load_signing_key(path: Path | str) -> bytes:
+    """The 32-byte secret key in ``path``.
+
+    Raises:
+        SigningKeyError: the file cannot be read or is empty.
+    """
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise SigningKeyError(f"{path}: cannot read signing key: {exc.strerror}") from None
+    if len(data) == KEY_LENGTH:
+        return data
+    match = _HEX_KEY.fullmatch(data)
+    if match:
+        return bytes.fromhex(match.group(1).decode())
+    passphrase = data.strip()
+    if not passphrase:
+        raise SigningKeyError(f"{path}: empty signing key file")
+    return hashlib.sha256(passphrase).digest()
+
+
+def signing_timestamp_now() -> int:
+    """The current signing timestamp (10 µs ticks since 2015-01-01)."""
+    return int(max(0.0, time.time() - SIGNING_EPOCH_UNIX_S) * 100_000)
