@@ -88,9 +88,11 @@ class AccelerationToAttitude:
             else:
                 f_h_max = min(f_h_max, math.sqrt(self._f_max_mps2**2 - f_up**2))
         if f_h > f_h_max:
-            scale = f_h_max / f_h
-            ax *= scale
-            ay *= scale
+            # Normalise by the larger component first: exact even when hypot overflowed.
+            m = max(abs(ax), abs(ay))
+            ux, uy = ax / m, ay / m
+            scale = f_h_max / math.hypot(ux, uy)
+            ax, ay = ux * scale, uy * scale
             f_h = f_h_max
         f_total = math.hypot(f_h, f_up)
         thrust = self._hover_thrust * f_total / GRAVITY_MPS2
