@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import sys
+import tempfile
 from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -168,18 +169,20 @@ def _start_builtin_vehicle(options: FlyOptions, seed: int, log) -> tuple[Link, B
         except TransportError:
             continue
         vehicle_args = options.mission.vehicle_args(seed)
-        if options.signing_key is not None:
-            key_file = log.path / "signing.key"  # the vehicle reads the same key; 0600 like PX4's key file
-            key_file.touch(mode=0o600)
-            key_file.write_bytes(options.signing_key)
-            vehicle_args += ["--signing-key", str(key_file)]
-        vehicle = BuiltinVehicle(instance, link.transport.local_port, options.speed, vehicle_args,
-                                 log_path=log.path / "vehicle.log")
-        try:
-            vehicle.start()
-        except VehicleStartError:
-            link.close()
-            raise
+        with tempfile.TemporaryDirectory(prefix="annpd-key-") as key_dir:
+            if options.signing_key is not None:
+                # The vehicle reads the key once at start; the file (mode 0600) is gone right after.
+                key_file = Path(key_dir) / "signing.key"
+                key_file.touch(mode=0o600)
+                key_file.write_bytes(options.signing_key)
+                vehicle_args += ["--signing-key", str(key_file)]
+            vehicle = BuiltinVehicle(instance, link.transport.local_port, options.speed, vehicle_args,
+                                     log_path=log.path / "vehicle.log")
+            try:
+                vehicle.start()
+            except VehicleStartError:
+                link.close()
+                raise
         return link, vehicle
     where = f"instance {options.instance}" if options.instance is not None else "any instance"
     raise VehicleStartError(f"cannot start the built-in vehicle on {where}: its UDP ports are in use")
