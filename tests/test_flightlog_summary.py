@@ -58,14 +58,14 @@ def synthetic_rows(
       (10, 2) minus the error, and is disarmed from the next row on.
     """
     rows = []
-    n_steps = int(round((end_t_s + 1.0) / DT_S)) + 1
+    n_steps = round((end_t_s + 1.0) / DT_S) + 1
     failure_row = None
     for step in range(n_steps):
         t_s = -1.0 + step * DT_S
         t_ms = round(t_s * 1000)
         t_s = t_ms / 1000.0
         phase = 0
-        for number, (_, start, end) in enumerate(PHASES, start=1):
+        for number, (_, start, _end) in enumerate(PHASES, start=1):
             if t_s >= start - 1e-9:
                 phase = number
         if t_s > TOUCHDOWN_T_S + 1e-9:
@@ -86,7 +86,7 @@ def synthetic_rows(
         on_ground = t_s < 0.5 or t_s >= TOUCHDOWN_T_S - 1e-9
         if abs(t_s - TOUCHDOWN_T_S) < 1e-9:
             event = "touchdown"
-        est = [r - e for r, e in zip(ref, err)]
+        est = [r - e for r, e in zip(ref, err, strict=True)]
         row = {
             "time_boot_ms": 20000 + t_ms,
             "t_s": t_s,
@@ -137,7 +137,7 @@ def test_constant_north_error_gives_known_metrics(tmp_path):
     assert summary["duration_s"] == pytest.approx(TOUCHDOWN_T_S)
     assert (summary["completed"], summary["landed"], summary["crashed"]) == (True, True, False)
     assert [p["type"] for p in summary["phases"]] == [kind for kind, _, _ in PHASES]
-    for phase, (_, start, end) in zip(summary["phases"], PHASES):
+    for phase, (_, start, end) in zip(summary["phases"], PHASES, strict=True):
         assert (phase["t_start_s"], phase["t_end_s"]) == pytest.approx((start, end))
         assert phase["mean_error_m"] == pytest.approx(1.0)
         assert (phase["planned_t_start_s"], phase["planned_t_end_s"]) == (start, end)
@@ -151,10 +151,10 @@ def test_failure_metrics(tmp_path):
     assert failure["motor"] == 1 and failure["t_s"] == pytest.approx(FAILURE_T_S)
     assert failure["restore_t_s"] is None
     assert failure["altitude_drop_m"] == pytest.approx(dip_m)
-    rows_after = int(round((TOUCHDOWN_T_S - FAILURE_T_S) / DT_S)) + 1  # touchdown row included
+    rows_after = round((TOUCHDOWN_T_S - FAILURE_T_S) / DT_S) + 1  # touchdown row included
     expected_after_m = (dip_rows * math.hypot(1.0, dip_m) + (rows_after - dip_rows) * 1.0) / rows_after
     assert failure["mean_error_after_m"] == pytest.approx(expected_after_m)
-    mission_rows = int(round(TOUCHDOWN_T_S / DT_S)) + 1
+    mission_rows = round(TOUCHDOWN_T_S / DT_S) + 1
     assert summary["tracking"]["mae_m"]["z"] == pytest.approx(dip_rows * dip_m / mission_rows)
     assert summary["completed"] is True
 

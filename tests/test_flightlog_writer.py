@@ -14,12 +14,11 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from test_flightlog_summary import synthetic_meta, synthetic_rows
 
 from annpd_cli import __version__
 from annpd_cli.flightlog import FLIGHT_CSV_COLUMNS, FlightLog, TlogWriter, read_flight_csv
 from annpd_cli.flightlog.columns import format_field
-
-from test_flightlog_summary import synthetic_meta, synthetic_rows
 
 STAMP = datetime(2026, 12, 13, 3, 4, 5, tzinfo=UTC)
 

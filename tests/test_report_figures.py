@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 from rich.console import Console
+from test_flightlog_summary import write_synthetic_flight
 
 from annpd_cli.flightlog import build_summary
 from annpd_cli.report import FIGURE_FILES, default_report_dir, report, write_figures
-
-from test_flightlog_summary import write_synthetic_flight
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

@@ -24,9 +24,7 @@ FLIGHT_CSV_COLUMNS: tuple[str, ...] = (
 # How read_flight_csv types each column; every column not listed here is a float (NaN when empty).
 INT_COLUMNS: frozenset[str] = frozenset({"time_boot_ms", "phase"})
 BOOL_COLUMNS: frozenset[str] = frozenset({"armed"})
-TEXT_COLUMNS: frozenset[str] = frozenset(
-    {"phase_type", "mode", "landed_state", "failed_motors", "event", "fault"}
-)
+TEXT_COLUMNS: frozenset[str] = frozenset({"phase_type", "mode", "landed_state", "failed_motors", "event", "fault"})
 
 # Several events logged in one control step share the ``event`` field, separated by this.
 EVENT_SEPARATOR = ";"
@@ -84,9 +82,7 @@ def format_row(values: Sequence[object]) -> bytes:
     Raises ValueError when the number of values is not the number of columns.
     """
     if len(values) != len(FLIGHT_CSV_COLUMNS):
-        raise ValueError(
-            f"a flight.csv row needs {len(FLIGHT_CSV_COLUMNS)} values, got {len(values)}"
-        )
+        raise ValueError(f"a flight.csv row needs {len(FLIGHT_CSV_COLUMNS)} values, got {len(values)}")
     return (",".join([format_field(value) for value in values]) + "\n").encode()
 
 

@@ -41,6 +41,10 @@ class MetricsParams:
     crash_window_s: float = 1.0
 
 
+# The definitions summary.json reports (frozen, so safe as a shared default argument).
+DEFAULT_METRICS_PARAMS = MetricsParams()
+
+
 @dataclass(frozen=True, slots=True)
 class FailureSegment:
     """The first motor failure of a flight: the rows it spans and when.
@@ -154,7 +158,9 @@ def failure_segment(rows: FlightRows, mission: np.ndarray) -> FailureSegment | N
         if failure is None and name == MOTOR_FAILURE_EVENT and mission[index]:
             failure = (index, int(argument))
         elif failure is not None and name == MOTOR_RESTORE_EVENT and int(argument) == failure[1]:
-            return FailureSegment(failure[1], float(rows["t_s"][failure[0]]), failure[0], index, float(rows["t_s"][index]))
+            return FailureSegment(
+                failure[1], float(rows["t_s"][failure[0]]), failure[0], index, float(rows["t_s"][index])
+            )
     if failure is None:
         return None
     end = int(np.flatnonzero(mission)[-1]) + 1

@@ -10,6 +10,7 @@ import numpy as np
 
 from annpd_cli.flightlog.metrics import (
     ABORT_EVENTS,
+    DEFAULT_METRICS_PARAMS,
     FailureSegment,
     MetricsParams,
     acceleration_mps2,
@@ -31,7 +32,7 @@ def read_meta(log_dir: Path | str) -> dict:
     return json.loads((Path(log_dir) / META_JSON).read_text(encoding="utf-8"))
 
 
-def build_summary(log_dir: Path | str, params: MetricsParams = MetricsParams()) -> dict:
+def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_PARAMS) -> dict:
     """Recompute the summary of the flight logged in ``log_dir`` (schema: issue 4, "Logs").
 
     Verdicts:
@@ -128,7 +129,9 @@ def _failure(
     """The ``failure`` object of summary.json, or None when no motor failed."""
     if failure is None:
         return None
-    after = tracking_metrics(err_m[failure.start_index : failure.end_index][mission[failure.start_index : failure.end_index]])
+    after = tracking_metrics(
+        err_m[failure.start_index : failure.end_index][mission[failure.start_index : failure.end_index]]
+    )
     return {
         "motor": failure.motor,
         "t_s": failure.t_s,

@@ -22,7 +22,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from annpd_cli.flightlog import MetricsParams
-from annpd_cli.flightlog.metrics import acceleration_mps2, ground_speed_mps, vehicle_time_s
+from annpd_cli.flightlog.metrics import DEFAULT_METRICS_PARAMS, acceleration_mps2, ground_speed_mps, vehicle_time_s
 from annpd_cli.report.flights import LoadedFlight, load_flights
 
 # Flight colours: matplotlib's tab10 without its green and red, which the phase shading uses.
@@ -54,7 +54,7 @@ class _FigureInput:
 
 
 def write_figures(
-    log_dirs: list[Path | str], out_dir: Path | str, dpi: int = 100, params: MetricsParams = MetricsParams()
+    log_dirs: list[Path | str], out_dir: Path | str, dpi: int = 100, params: MetricsParams = DEFAULT_METRICS_PARAMS
 ) -> list[Path]:
     """Draw Figs 6-10 and α for the flights logged in ``log_dirs`` (overlaid) into ``out_dir``.
 
@@ -141,11 +141,17 @@ def _time_plots(
     figure, axes = _new_figure(len(panels), title, 2.4 * len(panels) + 0.8)
     handles = _shade_and_mark(axes, plot)
     first = plot.flights[0]
-    for ax, (ylabel, value, reference) in zip(axes, panels):
+    for ax, (ylabel, value, reference) in zip(axes, panels, strict=True):
         if reference is not None:
             ax.plot(_window(first, "t_s"), reference(first), label="reference", **REFERENCE_STYLE)
         for flight in plot.flights:
-            ax.plot(_window(flight, "t_s"), value(flight), color=plot.colors[flight.label], linewidth=1.2, label=flight.label)
+            ax.plot(
+                _window(flight, "t_s"),
+                value(flight),
+                color=plot.colors[flight.label],
+                linewidth=1.2,
+                label=flight.label,
+            )
         ax.set_ylabel(ylabel)
     line_handles, _ = axes[0].get_legend_handles_labels()
     axes[0].legend(handles=line_handles + handles, loc="best", fontsize=8, ncol=2)
@@ -184,7 +190,9 @@ def _fig7_top_view(plot: _FigureInput) -> Figure:
         ax.plot([], [], marker="o", color=FAILURE_SHADE, linestyle="none", label="motor failure")
     target = first.meta.get("landing_target_ne_m")
     if target is not None:
-        ax.plot(target[1], target[0], marker="X", color="black", markersize=10, linestyle="none", label="landing target")
+        ax.plot(
+            target[1], target[0], marker="X", color="black", markersize=10, linestyle="none", label="landing target"
+        )
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("east y (m)")
     ax.set_ylabel("north x (m)")
@@ -217,7 +225,9 @@ def _fig9_speed_acceleration(plot: _FigureInput) -> Figure:
     """Fig 9: ground speed and acceleration magnitude (boxcar of the velocity estimate)."""
 
     def accel(flight: LoadedFlight) -> np.ndarray:
-        full = acceleration_mps2(vehicle_time_s(flight.rows), flight.rows.vector("est_v", "_mps"), plot.params.accel_window_s)
+        full = acceleration_mps2(
+            vehicle_time_s(flight.rows), flight.rows.vector("est_v", "_mps"), plot.params.accel_window_s
+        )
         return full[flight.mission]
 
     return _time_plots(

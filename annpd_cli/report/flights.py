@@ -55,4 +55,4 @@ def load_flights(log_dirs: list[Path | str]) -> list[LoadedFlight]:
         failure = failure_segment(rows, mission) if mission.any() else None
         loaded.append((log_dir, meta, rows, mission, failure, controller_label(meta["controller"], meta["seed"])))
     labels = unique_labels([item[-1] for item in loaded])
-    return [LoadedFlight(*item[:-1], label) for item, label in zip(loaded, labels)]
+    return [LoadedFlight(*item[:-1], label) for item, label in zip(loaded, labels, strict=True)]

@@ -9,6 +9,7 @@ from pathlib import Path
 from rich.table import Table
 
 from annpd_cli.flightlog import MetricsParams, build_summary
+from annpd_cli.flightlog.metrics import DEFAULT_METRICS_PARAMS
 from annpd_cli.report.figures import write_figures
 from annpd_cli.report.flights import controller_label, unique_labels
 
@@ -78,7 +79,10 @@ def default_report_dir(log_dirs: list[Path | str]) -> Path:
 
 
 def report(
-    log_dirs: list[Path | str], out_dir: Path | str | None = None, dpi: int = 100, params: MetricsParams = MetricsParams()
+    log_dirs: list[Path | str],
+    out_dir: Path | str | None = None,
+    dpi: int = 100,
+    params: MetricsParams = DEFAULT_METRICS_PARAMS,
 ) -> tuple[list[dict], Table]:
     """Metrics and figures of logged flights, for ``annpd report LOGDIR...``.
 
