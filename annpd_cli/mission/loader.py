@@ -9,8 +9,8 @@ own file and line), events pointing at phases that do not exist or outside the f
 
 Structural rules (decisions): the first phase is a takeoff (the vehicle starts on the ground) and
 the last a land (the flight loop ends at touchdown); neither appears anywhere else. Mission time 0
-is when offboard control begins. The geometric checks run on a plan from home on the ground; a
-plan from another start (``Mission.plan``) repeats them.
+is when offboard control begins. The geometric checks run on a plan from home on the ground;
+``Mission.plan`` from the real start does not repeat them (see ``plan.py``).
 
 Defaults where a key is optional: takeoff ``speed_mps`` 1.5 (PX4 ``MPC_TKO_SPEED``); land
 ``speed_mps`` 5 (``MPC_XY_CRUISE``) and ``descent_mps`` 0.7 (``MPC_LAND_SPEED``); mapping ``lanes``
@@ -117,13 +117,16 @@ class Mission:
     def plan(self, start_position_ned_m: Vector3) -> Plan:
         """Plan the mission from where the vehicle is at mission t = 0 (NED metres from home).
 
-        Raises :class:`MissionError` when the geometry from this start breaks a limit (e.g. a
-        takeoff that would descend faster than the vehicle may).
+        Never raises: the mission was validated when it loaded, from home on the ground; whether
+        the real start is fit to fly from (e.g. inside the geofence) is the flight loop's check.
         """
+        return self._plan(start_position_ned_m, validate=False)
+
+    def _plan(self, start_position_ned_m: Vector3, validate: bool) -> Plan:
         return build_plan(
             self.phases, self.events, start_position_ned_m,
             reference_kind=self.reference_kind, smooth_limits=self.smooth_limits,
-            yaw_deg=self.yaw_deg, geofence=self.geofence, source=self.source,
+            yaw_deg=self.yaw_deg, geofence=self.geofence, source=self.source, validate=validate,
         )
 
 
@@ -147,7 +150,7 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
         raise MissionError(path_text, int(match.group(1)) if match else None, "toml", message) from None
     source = SourceMap(path_text, locate_lines(text))
     mission = _parse_mission(data, source, mission_path)
-    mission.plan(ZERO3)  # the geometric checks, from home on the ground
+    mission._plan(ZERO3, validate=True)  # the geometric checks, from home on the ground
     return mission
 
 

@@ -19,6 +19,13 @@ the current altitude, then descends at ``descent_mps`` through ground level (hom
 ``LANDING_OVERSHOOT_M`` below it and holds there, so that the vehicle really touches down; the
 flight loop detects the touchdown itself (EXTENDED_SYS_STATE). ``duration_s`` ends when the
 reference reaches ground level. Before t = 0 the reference is the start position.
+
+Validation: ``build_plan(..., validate=True)`` (what ``load_mission`` runs, from home on the ground)
+rejects geometry the vehicle cannot fly. The flight loop plans from wherever the vehicle really is
+at t = 0 with ``validate=False``, which never raises: a flight must not abort at its first step over
+a start a few centimetres off home. From any start, a trajectory's first row is pinned to where
+its phase really starts (validation requires them to coincide within
+``TRAJECTORY_START_TOLERANCE_M``), which absorbs the start's offset.
 """
 
 from __future__ import annotations
@@ -50,7 +57,7 @@ from annpd_cli.state import ZERO3, Reference, Vector3
 # settles on the ground with a downward demand (PX4's land detector needs that), little enough
 # that the position error at touchdown stays small.
 LANDING_OVERSHOOT_M = 1.0
-# Where a trajectory's first row must be, relative to where the phase starts.
+# How close a trajectory's first row must be to where its phase starts, when validating.
 TRAJECTORY_START_TOLERANCE_M = 0.01
 # Samples per piece for the path length (Simpson's rule) and the peak speed of each phase.
 _SAMPLES_PER_PIECE = 32
@@ -167,14 +174,16 @@ def build_plan(
     yaw_deg: float,
     geofence: Geofence,
     source: SourceMap,
+    validate: bool,
 ) -> Plan:
     """Plan ``phases`` (ending in a land phase) from ``start_position_ned_m`` and resolve ``events``.
 
-    Raises :class:`MissionError` for what only the geometry reveals: a leg faster than the vehicle
-    can fly, a point outside the geofence or underground, a trajectory that does not start where
-    its phase starts, an event outside the mission or its phase.
+    With ``validate``, raises :class:`MissionError` for what only the geometry reveals: a leg
+    faster than the vehicle can fly, a point outside the geofence or underground, a trajectory that
+    does not start where its phase starts, an event outside the mission or its phase, a motor
+    failing twice or restored before failing. Without, never raises.
     """
-    builder = _Builder(start_position_ned_m, reference_kind, smooth_limits, geofence, source)
+    builder = _Builder(start_position_ned_m, reference_kind, smooth_limits, geofence, source, validate)
     planned = []
     for phase in phases:
         t_start_s, first_piece = builder.t_s, len(builder.pieces)
@@ -196,43 +205,44 @@ def build_plan(
         piece_starts_s=builder.piece_starts_s,
         pieces=builder.pieces,
         phases=planned,
-        events=_resolve_events(events, planned, duration_s, source),
+        events=_resolve_events(events, planned, duration_s, source if validate else None),
         duration_s=duration_s,
         landing_site_ned_m=(north_m, east_m, 0.0),
     )
 
 
 def _resolve_events(
-    events: tuple[EventSpec, ...], phases: list[PlannedPhase], duration_s: float, source: SourceMap
+    events: tuple[EventSpec, ...], phases: list[PlannedPhase], duration_s: float, source: SourceMap | None
 ) -> list[MotorEvent]:
-    """Mission times of the events, sorted (stable), checked against the mission and each other."""
+    """Mission times of the events, sorted (stable); checked against the mission and each other
+    when a ``source`` to blame is given."""
     timed = []
     for event in events:
         field = f"event[{event.index}]"
         if event.phase is None:
             t_s = event.at_s
-            if t_s > duration_s:
+            if source is not None and t_s > duration_s:
                 raise source.error(f"{field}.at_s", f"{t_s:g} s is after the landing (the mission "
                                    f"reaches the ground at {duration_s:.2f} s)")
         else:
             phase = phases[event.phase - 1]
-            if event.after_s > phase.duration_s:
+            if source is not None and event.after_s > phase.duration_s:
                 raise source.error(f"{field}.after_s", f"{event.after_s:g} s is after the end of "
                                    f"phase {phase.index} ({phase.type}, {phase.duration_s:.2f} s long)")
             t_s = phase.t_start_s + event.after_s
         timed.append((t_s, event))
     timed.sort(key=lambda item: item[0])
-    failed_motors: set[int] = set()
-    resolved = []
-    for t_s, event in timed:
-        if event.restore and event.motor not in failed_motors:
-            raise source.error(f"event[{event.index}].motor",
-                               f"motor {event.motor} is restored at {t_s:.2f} s but has not failed by then")
-        if not event.restore and event.motor in failed_motors:
-            raise source.error(f"event[{event.index}].motor",
-                               f"motor {event.motor} fails at {t_s:.2f} s but has already failed")
-        (failed_motors.discard if event.restore else failed_motors.add)(event.motor)
-        resolved.append(MotorEvent(motor=event.motor, restore=event.restore, t_s=t_s))
+    if source is not None:
+        failed_motors: set[int] = set()
+        for t_s, event in timed:
+            if event.restore and event.motor not in failed_motors:
+                raise source.error(f"event[{event.index}].motor",
+                                   f"motor {event.motor} is restored at {t_s:.2f} s but has not failed by then")
+            if not event.restore and event.motor in failed_motors:
+                raise source.error(f"event[{event.index}].motor",
+                                   f"motor {event.motor} fails at {t_s:.2f} s but has already failed")
+            (failed_motors.discard if event.restore else failed_motors.add)(event.motor)
+    resolved = [MotorEvent(motor=event.motor, restore=event.restore, t_s=t_s) for t_s, event in timed]
     return resolved
 
 
@@ -240,7 +250,7 @@ class _Builder:
     """Appends the pieces of each phase in turn, tracking where and when the reference is."""
 
     def __init__(self, start_ned_m: Vector3, reference_kind: str, smooth_limits: SmoothLimits,
-                 geofence: Geofence, source: SourceMap) -> None:
+                 geofence: Geofence, source: SourceMap, validate: bool) -> None:
         self.position: Vector3 = tuple(float(x) for x in start_ned_m)
         self.t_s = 0.0
         self.piece_starts_s: list[float] = []
@@ -249,6 +259,7 @@ class _Builder:
         self._limits = smooth_limits
         self._geofence = geofence
         self._source = source
+        self._validate = validate
 
     # -- phases -------------------------------------------------------------------------------
 
@@ -297,17 +308,20 @@ class _Builder:
         csv_path = str(phase.file)
         origin = ZERO3 if phase.absolute else self.position
         points = [tuple(o + d for o, d in zip(origin, point)) for point in phase.points_ned_m]
-        for point, line in zip(points, phase.csv_lines):
-            if not self._geofence.contains(point):
-                raise MissionError(csv_path, line, "row", f"{_format_ned(point)} is outside the geofence")
-            if point[2] >= 0.0:
-                raise MissionError(csv_path, line, "altitude_m",
-                                   f"{_format_ned(point)} is at or below ground level")
-        gap_m = math.dist(points[0], self.position)
-        if gap_m > TRAJECTORY_START_TOLERANCE_M:
-            raise MissionError(csv_path, phase.csv_lines[0], "row",
-                               f"the trajectory starts {gap_m:.2f} m from where phase {phase.index} "
-                               f"starts, {_format_ned(self.position)}; add a waypoints phase to get there")
+        if self._validate:
+            for point, line in zip(points, phase.csv_lines):
+                if not self._geofence.contains(point):
+                    raise MissionError(csv_path, line, "row", f"{_format_ned(point)} is outside the geofence "
+                                       f"({_format_fence(self._geofence)})")
+                if point[2] >= 0.0:
+                    raise MissionError(csv_path, line, "altitude_m",
+                                       f"{_format_ned(point)} is at or below ground level")
+            gap_m = math.dist(points[0], self.position)
+            if gap_m > TRAJECTORY_START_TOLERANCE_M:
+                raise MissionError(csv_path, phase.csv_lines[0], "row",
+                                   f"the trajectory starts {gap_m:.2f} m from where phase {phase.index} starts, "
+                                   f"{_format_ned(self.position)}; add a waypoints phase to get there")
+        points[0] = self.position
         times = phase.times_s
         count = len(points)
         if self._smooth:
@@ -350,7 +364,8 @@ class _Builder:
         length_m = math.hypot(*delta)
         if length_m < _MIN_LEG_M:
             return
-        self._check_speed(delta, length_m, speed_mps, speed_field)
+        if self._validate:
+            self._check_speed(delta, length_m, speed_mps, speed_field)
         direction = tuple(d / length_m for d in delta)
         if self._smooth:
             for part in jerk_limited_profile(length_m, speed_mps, self._limits.accel_mps2, self._limits.jerk_mps3):
@@ -380,6 +395,8 @@ class _Builder:
                                      f"at most {FLIGHT_LIMITS.descent_speed_mps:g} m/s (MPC_Z_VEL_MAX_DN)")
 
     def _check_point(self, point_ned_m: Vector3, field: str, what: str) -> None:
+        if not self._validate:
+            return
         if point_ned_m[2] >= 0.0:
             raise self._source.error(field, f"{what}, {_format_ned(point_ned_m)}, is at or below ground level")
         if not self._geofence.contains(point_ned_m):

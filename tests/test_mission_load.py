@@ -1,0 +1,211 @@
+"""Loading mission files: the shipped ones load, and every class of error names file:line:field.
+
+Each bad mission below marks the line the error must point at with ``# <-`` (in CSVs: ``<-``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from annpd_cli.mission import Geofence, MissionError, load_mission
+
+MISSIONS_DIR = Path(__file__).resolve().parent.parent / "missions"
+SHIPPED = sorted(MISSIONS_DIR.glob("*.toml"))
+
+HEAD = """\
+[geofence]
+radius_m = 300.0
+max_altitude_m = 40.0
+
+[[phase]]
+type = "takeoff"
+altitude_m = 3.0
+"""
+LAND = """
+[[phase]]
+type = "land"
+"""
+
+
+def _marked_line(text: str) -> int | None:
+    marked = [number for number, line in enumerate(text.splitlines(), start=1) if "<-" in line]
+    assert len(marked) <= 1, "mark one line at most"
+    return marked[0] if marked else None
+
+
+def _load_error(tmp_path: Path, text: str, csv: str | None = None) -> MissionError:
+    mission_path = tmp_path / "m.toml"
+    mission_path.write_text(text)
+    if csv is not None:
+        (tmp_path / "t.csv").write_text(csv.replace("<-", ""))
+    with pytest.raises(MissionError) as caught:
+        load_mission(mission_path)
+    return caught.value
+
+
+def test_shipped_missions_exist():
+    names = {path.stem for path in SHIPPED}
+    assert {"paper", "hover", "dash", "mapping", "hover_failure", "figure8"} <= names
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda path: path.stem)
+def test_every_shipped_mission_loads_and_plans(path):
+    mission = load_mission(path)
+    plan = mission.plan((0.0, 0.0, 0.0))
+    assert mission.name == path.stem
+    assert plan.phases[0].type == "takeoff" and plan.phases[-1].type == "land"
+    assert plan.duration_s > 0.0
+    assert mission.geofence.contains(plan.landing_site_ned_m)
+
+
+def test_paper_mission_settings_and_vehicle_args():
+    mission = load_mission(MISSIONS_DIR / "paper.toml")
+    assert (mission.name, mission.rate_hz, mission.reference_kind, mission.yaw_deg) == ("paper", 50.0, "paper", 0.0)
+    assert mission.vehicle_args() == ["--seed", "1", "--wind-mps", "5.0", "--wind-from-deg", "270.0",
+                                      "--turbulence", "light", "--mass-kg", "2.206"]
+    assert mission.vehicle_args(seed_override=7)[:2] == ["--seed", "7"]
+    # No mass in the file: the vehicle keeps its own.
+    assert "--mass-kg" not in load_mission(MISSIONS_DIR / "hover.toml").vehicle_args()
+
+
+def test_geofence_contains():
+    fence = Geofence(radius_m=10.0, max_altitude_m=5.0)
+    assert fence.contains((6.0, 8.0, -5.0))  # on the boundary
+    assert not fence.contains((6.0, 8.1, -1.0))
+    assert not fence.contains((0.0, 0.0, -5.1))
+    assert Geofence().contains((1e6, 1e6, -1e6))
+
+
+CASES = {
+    "toml syntax": (HEAD + "speed_mps = = 2.0  # <-\n" + LAND, "toml", "Invalid value"),
+    "unknown top-level key": ('colour = "red"  # <-\n' + HEAD + LAND, "colour", "unknown key"),
+    "unknown phase key with hint": (
+        HEAD + '[[phase]]\ntype = "dash"\nto = [10.0, 0.0, 3.0]\nspeed = 2.0  # <-\n' + LAND,
+        "phase[2].speed", "did you mean 'speed_mps'"),
+    "wrong type": (HEAD + '[[phase]]\ntype = "dash"\nto = [10.0, 0.0, 3.0]\nspeed_mps = "fast"  # <-\n' + LAND,
+                   "phase[2].speed_mps", "expected a number"),
+    "bool is not a number": (HEAD + '[[phase]]\ntype = "hover"\nduration_s = true  # <-\n' + LAND,
+                             "phase[2].duration_s", "expected a number"),
+    "rate out of range": ("[settings]\nrate_hz = 1  # <-\n" + HEAD + LAND, "settings.rate_hz", "must be > 2 Hz"),
+    "unknown reference kind": ('[settings]\nreference = "fast"  # <-\n' + HEAD + LAND,
+                               "settings.reference", "not one of: paper, smooth"),
+    "smooth limit with paper reference": ("[settings]\nmax_accel_mps2 = 5.0  # <-\n" + HEAD + LAND,
+                                          "settings.max_accel_mps2", 'only used with reference = "smooth"'),
+    "bad name": ('name = "my mission"  # <-\n' + HEAD + LAND, "name", "names the log folder"),
+    "unknown wind key": ("[vehicle]\nwind = { speed = 5.0 }  # <-\n" + HEAD + LAND,
+                         "vehicle.wind.speed", "did you mean 'speed_mps'"),
+    "bad turbulence": ('[vehicle]\nwind = { speed_mps = 5.0, turbulence = "gusty" }  # <-\n' + HEAD + LAND,
+                       "vehicle.wind.turbulence", "not one of: none, light, moderate, severe"),
+    "mass out of range": ("[vehicle]\nmass_kg = 0.0  # <-\n" + HEAD + LAND, "vehicle.mass_kg", "must be > 0 kg"),
+    "missing required key points at its table": (HEAD + '[[phase]]  # <-\ntype = "dash"\nspeed_mps = 2.0\n' + LAND,
+                                                 "phase[2].to", "missing"),
+    "point of the wrong size": (HEAD + '[[phase]]\ntype = "waypoints"\nspeed_mps = 2.0\npoints = [\n'
+                                '  [1.0, 0.0, 3.0],\n  [2.0, 0.0],  # <-\n]\n' + LAND,
+                                "phase[2].points[2]", "expected [north_m, east_m, altitude_m]"),
+    "underground point": (HEAD + '[[phase]]\ntype = "dash"\nto = [10.0, 0.0, 0.0]  # <-\nspeed_mps = 2.0\n' + LAND,
+                          "phase[2].to[3]", "altitude must be > 0 m"),
+    "horizontal speed beyond the vehicle": (
+        HEAD + '[[phase]]\ntype = "dash"\nto = [100.0, 0.0, 3.0]\nspeed_mps = 25.0  # <-\n' + LAND,
+        "phase[2].speed_mps", "must be <= 20 m/s"),
+    "climb faster than the vehicle": (
+        HEAD + '[[phase]]\ntype = "waypoints"\npoints = [[1.0, 0.0, 20.0]]\nspeed_mps = 10.0  # <-\n' + LAND,
+        "phase[2].speed_mps", "climbs at 9.98 m/s; the vehicle climbs at most 3 m/s"),
+    "descent faster than the vehicle": (
+        HEAD.replace("altitude_m = 3.0", "altitude_m = 30.0")
+        + '[[phase]]\ntype = "dash"\nto = [1.0, 0.0, 3.0]\nspeed_mps = 5.0  # <-\n' + LAND,
+        "phase[2].speed_mps", "descends at 5.00 m/s; the vehicle descends at most 1.5 m/s"),
+    "landing descent too fast": (HEAD + '\n[[phase]]\ntype = "land"\ndescent_mps = 2.0  # <-\n',
+                                 "phase[2].descent_mps", "must be <= 1.5 m/s"),
+    "outside the geofence radius": (
+        HEAD + '[[phase]]\ntype = "dash"\nto = [400.0, 0.0, 3.0]  # <-\nspeed_mps = 20.0\n' + LAND,
+        "phase[2].to", "outside the geofence (radius 300 m, ceiling 40 m)"),
+    "above the geofence ceiling": (
+        HEAD + '[[phase]]\ntype = "waypoints"\nspeed_mps = 2.0\npoints = [\n'
+        '  [1.0, 0.0, 3.0],\n  [2.0, 0.0, 45.0],  # <-\n]\n' + LAND,
+        "phase[2].points[2]", "waypoint 2, [2, 0, 45], is outside the geofence"),
+    "takeoff above the ceiling": (HEAD.replace("altitude_m = 3.0", "altitude_m = 50.0  # <-") + LAND,
+                                  "phase[1].altitude_m", "the takeoff's top, [0, 0, 50], is outside"),
+    "mapping corner outside the fence": (
+        HEAD + '[[phase]]  # <-\ntype = "mapping"\nlength_m = 400.0\nwidth_m = 3.0\nspeed_mps = 2.0\n' + LAND,
+        "phase[2]", "corner 1 of the pattern"),
+    "mapping altitudes of the wrong count": (
+        HEAD + '[[phase]]\ntype = "mapping"\nlength_m = 5.0\nwidth_m = 3.0\nlanes = 2\nspeed_mps = 2.0\n'
+        'altitudes_m = [3.0, 3.0]  # <-\n' + LAND,
+        "phase[2].altitudes_m", "expected an array of 3 numbers"),
+    "first phase not a takeoff": ('[[phase]]\ntype = "hover"  # <-\nduration_s = 1.0\n' + LAND,
+                                  "phase[1].type", "the first phase must be takeoff"),
+    "last phase not a land": (HEAD + '[[phase]]\ntype = "hover"  # <-\nduration_s = 1.0\n',
+                              "phase[2].type", "the last phase must be land"),
+    "land in the middle": (HEAD + '[[phase]]\ntype = "land"  # <-\n' + LAND, "phase[2].type",
+                           "land is only allowed as the last phase"),
+    "no phases": ("[settings]\nrate_hz = 50\n", "phase", "at least a takeoff and a land phase"),
+    "unknown phase type": (HEAD + '[[phase]]\ntype = "loop"  # <-\n' + LAND, "phase[2].type",
+                           "'loop' is not one of: takeoff"),
+    "event motor out of range": (HEAD + LAND + '[[event]]\ntype = "motor_failure"\nmotor = 7  # <-\nat_s = 1.0\n',
+                                 "event[1].motor", "must be between 1 and 6"),
+    "event on a phase that does not exist": (
+        HEAD + LAND + '[[event]]\ntype = "motor_failure"\nmotor = 1\nphase = 3  # <-\n',
+        "event[1].phase", "must be between 1 and 2"),
+    "event after the landing": (HEAD + LAND + '[[event]]\ntype = "motor_failure"\nmotor = 1\nat_s = 100.0  # <-\n',
+                                "event[1].at_s", "after the landing"),
+    "event after its phase": (
+        HEAD + '[[phase]]\ntype = "hover"\nduration_s = 5.0\n' + LAND
+        + '[[event]]\ntype = "motor_failure"\nmotor = 1\nphase = 2\nafter_s = 6.0  # <-\n',
+        "event[1].after_s", "after the end of phase 2 (hover, 5.00 s long)"),
+    "event with both times": (
+        HEAD + LAND + '[[event]]\ntype = "motor_failure"\nmotor = 1\nat_s = 1.0  # <-\nphase = 1\n',
+        "event[1].at_s", "not both"),
+    "event with no time": (HEAD + LAND + '[[event]]  # <-\ntype = "motor_failure"\nmotor = 1\n',
+                           "event[1]", "not neither"),
+    "restore before failure": (
+        HEAD + LAND + '[[event]]\ntype = "motor_restore"\nmotor = 2  # <-\nat_s = 1.0\n',
+        "event[1].motor", "restored at 1.00 s but has not failed"),
+    "motor failing twice": (
+        HEAD + LAND + '[[event]]\ntype = "motor_failure"\nmotor = 2\nat_s = 1.0\n'
+        '[[event]]\ntype = "motor_failure"\nmotor = 2  # <-\nat_s = 1.5\n',
+        "event[2].motor", "already failed"),
+    "missing trajectory file": (HEAD + '[[phase]]\ntype = "trajectory"\nfile = "none.csv"  # <-\n' + LAND,
+                                "phase[2].file", "no such file"),
+}
+
+
+@pytest.mark.parametrize("text, field, message", CASES.values(), ids=CASES.keys())
+def test_mission_errors_name_file_line_and_field(tmp_path, text, field, message):
+    error = _load_error(tmp_path, text)
+    assert (error.path, error.line, error.field) == (str(tmp_path / "m.toml"), _marked_line(text), field)
+    assert message in error.message
+    assert str(error) == (f"{error.path}:{error.line}: {field}: {error.message}" if error.line is not None
+                          else f"{error.path}: {field}: {error.message}")
+
+
+TRAJECTORY_PHASE = HEAD + '[[phase]]\ntype = "trajectory"\nfile = "t.csv"\n' + LAND
+CSV_CASES = {
+    "not a number": ("t_s,north_m,east_m,altitude_m\n0,0,0,0\n0.5,abc,0,0 <-\n", "north_m", "not a number"),
+    "wrong column count": ("0,0,0,0\n0.5,1,0 <-\n", "row", "expected 4 values"),
+    "time not increasing": ("# comment\n0,0,0,0\n1,0.5,0,0\n1,1,0,0 <-\n", "t_s", "does not come after"),
+    "first time not zero": ("\n0.5,0,0,0 <-\n1,0,0,0\n", "t_s", "must be at t_s = 0"),
+    "too fast between rows": ("0,0,0,0\n0.1,0,2.5,0 <-\n", "row", "moves 25.00 m/s horizontally"),
+    "climbing too fast": ("0,0,0,0\n1,0,0,3.5 <-\n", "row", "moves 3.50 m/s up"),
+    "not starting where the phase starts": ("0,1,0,0 <-\n1,1,0,0\n", "row", "starts 1.00 m from where phase 2 starts"),
+    "outside the geofence": ("0,0,0,0\n20,0,350,0 <-\n", "row", "outside the geofence"),
+    "underground": ("0,0,0,0\n3,0,0,-3 <-\n", "altitude_m", "at or below ground level"),
+    "single row": ("0,0,0,0\n", "row", "at least 2 rows"),
+}
+
+
+@pytest.mark.parametrize("csv, field, message", CSV_CASES.values(), ids=CSV_CASES.keys())
+def test_trajectory_csv_errors_name_the_csv_line(tmp_path, csv, field, message):
+    error = _load_error(tmp_path, TRAJECTORY_PHASE, csv)
+    assert (error.path, error.line, error.field) == (str(tmp_path / "t.csv"), _marked_line(csv), field)
+    assert message in error.message
+
+
+def test_missing_and_undecodable_mission_files(tmp_path):
+    with pytest.raises(MissionError) as caught:
+        load_mission(tmp_path / "absent.toml")
+    assert str(caught.value) == f"{tmp_path / 'absent.toml'}: file: no such file"
+    (tmp_path / "binary.toml").write_bytes(b"\xff\xfe")
+    with pytest.raises(MissionError, match="not UTF-8"):
+        load_mission(tmp_path / "binary.toml")
