@@ -48,6 +48,8 @@ def synthetic_rows(
 ) -> list[list]:
     """Rows (in FLIGHT_CSV_COLUMNS order) of a 50 Hz flight from t = -1 s to ``end_t_s``.
 
+    Before t = 0 the rows look like the flight runner's: empty ``t_s``, phase 0 "preflight".
+
     Known answers by construction:
     - err = ``error_ned_m`` on every row, except that for ``dip_rows`` rows from the failure the
       vehicle is ``dip_m`` below the reference (err_z = -dip_m);
@@ -72,7 +74,7 @@ def synthetic_rows(
             phase = len(PHASES)
         if abs(t_s - TOUCHDOWN_T_S) < 1e-9:
             phase = touchdown_phase
-        phase_type = PHASES[phase - 1][0] if phase else ""
+        phase_type = PHASES[phase - 1][0] if phase else "preflight"
         vx = float(np.interp(t_s, [2.0, 4.0, 6.0], [0.0, 4.0, 0.0]))
         vz = final_descent_mps if phase == 4 and 8.0 <= t_s <= TOUCHDOWN_T_S + 1e-9 else 0.0
         ref = (min(max(t_s, 0.0), 10.0), 2.0, -3.0 if t_s < 8.0 else -3.0 + 0.3 * (t_s - 8.0))
@@ -89,11 +91,11 @@ def synthetic_rows(
         est = [r - e for r, e in zip(ref, err, strict=True)]
         row = {
             "time_boot_ms": 20000 + t_ms,
-            "t_s": t_s,
+            "t_s": t_s if t_s >= 0.0 else None,  # as annpd_cli.flight's runner: empty before the mission
             "phase": phase,
             "phase_type": phase_type,
             "mode": "OFFBOARD",
-            "armed": t_s <= TOUCHDOWN_T_S + 1e-9,
+            "armed": int(t_s <= TOUCHDOWN_T_S + 1e-9),
             "landed_state": "ON_GROUND" if on_ground else "IN_AIR",
             "ref_x_m": ref[0], "ref_y_m": ref[1], "ref_z_m": ref[2],
             "ref_vx_mps": 0.0, "ref_vy_mps": 0.0, "ref_vz_mps": 0.0,
@@ -180,7 +182,7 @@ def test_fast_descent_at_touchdown_is_a_crash(tmp_path):
 def test_truncated_last_line_is_dropped_and_flight_not_completed(tmp_path):
     log = FlightLog.create(tmp_path, "synthetic", "annpd", 1, synthetic_meta())
     rows = synthetic_rows()
-    kept = [values for values in rows if values[1] <= 5.0]  # killed mid-dash
+    kept = [values for values in rows if values[1] is None or values[1] <= 5.0]  # killed mid-dash
     for values in kept:
         log.write_row(values)
     log.close()

@@ -64,8 +64,9 @@ def test_each_row_is_one_write_and_complete_on_disk(tmp_path, monkeypatch):
         assert len(lines) == count + 2 and lines[-1] == b""  # header + rows, then the final newline
     flight = read_flight_csv(log.csv_path)
     assert flight.n_rows == 60 and not flight.truncated
-    assert flight["t_s"].tolist() == [values[1] for values in rows]
-    assert flight["armed"].dtype == bool and flight["phase"].dtype.kind == "i"
+    expected_t_s = [np.nan if values[1] is None else values[1] for values in rows]
+    np.testing.assert_array_equal(flight["t_s"], expected_t_s)  # NaN where the field was empty
+    assert flight["armed"].dtype == bool and flight["armed"].all() and flight["phase"].dtype.kind == "i"
     assert flight["failed_motors"][-1] == ""
 
 
