@@ -110,6 +110,8 @@ def fly_command(
     if controller not in CONTROLLERS:
         raise CliError(f"--controller {controller!r}: choose one of {', '.join(CONTROLLERS)}", EXIT_BAD_INPUT)
     speed = _parse_speed(speed)
+    if instance is not None and not 0 <= instance <= 9:
+        raise CliError(f"--instance {instance}: PX4 SITL instances are 0-9", EXIT_BAD_INPUT)
     if connect is not None:
         if speed != "1" or instance is not None:
             raise CliError("--speed and --instance apply to the built-in vehicle only, not with --connect", EXIT_BAD_INPUT)

@@ -1,0 +1,45 @@
+"""Run the ``annpd`` program as a user would, optionally inside a private network namespace.
+
+``annpd fly`` without ``--connect`` starts the built-in vehicle on PX4 SITL's ports (the first free
+instance) and sends ground-station traffic to UDP 14550, like PX4 SITL. Tests that fly the embedded
+default therefore run inside their own network namespace (``unshare -n``, root only), where no
+other program's ports exist; elsewhere they fall back to the host's loopback, where annpd's own
+free-instance search keeps them clear of ports in use.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+ANNPD = [sys.executable, "-m", "annpd_cli"]
+
+
+@functools.cache
+def private_netns_prefix() -> list[str]:
+    """The command prefix that runs a program in a fresh network namespace with loopback up, or []."""
+    unshare, ip = shutil.which("unshare"), shutil.which("ip")
+    if os.geteuid() != 0 or not unshare or not ip:
+        return []
+    prefix = [unshare, "-n", "sh", "-c", f'{ip} link set lo up && exec "$@"', "sh"]
+    probe = subprocess.run([*prefix, "true"], capture_output=True)
+    return prefix if probe.returncode == 0 else []
+
+
+def annpd(*args: str, netns: bool = True, timeout_s: float = 300.0, **kwargs) -> subprocess.CompletedProcess:
+    """Run ``annpd ARGS`` to completion from the repository root; returns the completed process."""
+    prefix = private_netns_prefix() if netns else []
+    return subprocess.run([*prefix, *ANNPD, *map(str, args)], cwd=REPO, capture_output=True, text=True,
+                          timeout=timeout_s, stdin=subprocess.DEVNULL, **kwargs)
+
+
+def annpd_background(*args: str, netns: bool = True, **kwargs) -> subprocess.Popen:
+    """Start ``annpd ARGS`` without waiting (stdout and stderr piped, text mode)."""
+    prefix = private_netns_prefix() if netns else []
+    return subprocess.Popen([*prefix, *ANNPD, *map(str, args)], cwd=REPO, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL, **kwargs)

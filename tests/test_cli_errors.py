@@ -1,0 +1,53 @@
+"""Bad input ends in one line naming what is wrong and a non-zero exit, never a traceback."""
+
+import pytest
+
+from support_cli import annpd
+
+
+def _one_line_error(done, status: int, *words: str) -> None:
+    assert done.returncode == status, (done.returncode, done.stderr)
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, done.stderr
+    assert "Traceback" not in done.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+
+
+@pytest.mark.parametrize("args, status, words", [
+    (["fly", "missions/paper.toml", "--controller", "lqr"], 2, ["--controller", "lqr"]),
+    (["fly", "missions/paper.toml", "--connect", "bogus://x"], 2, ["--connect", "unknown scheme"]),
+    (["fly", "missions/paper.toml", "--connect", "udpin://0.0.0.0:70000"], 2, ["70000"]),
+    (["fly", "missions/paper.toml", "--speed", "fast"], 2, ["--speed"]),
+    (["fly", "missions/no_such_mission.toml"], 2, ["no_such_mission.toml"]),
+    (["fly", "missions/paper.toml", "--signing-key", "/nonexistent/key"], 2, ["/nonexistent/key"]),
+    (["fly", "missions/paper.toml", "--require-signing"], 2, ["--signing-key"]),
+    (["fly", "missions/paper.toml", "--instance", "12"], 2, ["--instance", "0-9"]),
+    (["fail", "motor", "0"], 2, ["motor 0", "1-6"]),
+    (["fail", "motor", "7"], 2, ["motor 7", "1-6"]),
+    (["fail", "motor", "x"], 2, ["motor"]),
+    (["fail", "motor", "1", "--connect", "serial://nodev"], 2, ["--connect"]),
+    (["fly"], 2, ["mission_file"]),
+    (["fly", "missions/paper.toml", "--no-such-option"], 2, ["--no-such-option"]),
+    (["compare", "missions/paper.toml", "--seeds", "9-1"], 2, ["--seeds"]),
+    (["compare", "missions/paper.toml", "--controllers", "annpd,mpc"], 2, ["--controllers"]),
+    (["report", "/nonexistent/log"], 2, ["/nonexistent/log"]),
+])
+def test_bad_input_is_one_line_and_nonzero(args, status, words):
+    _one_line_error(annpd(*args, netns=False, timeout_s=60), status, *words)
+
+
+def test_connect_to_nobody_fails_fast_in_one_line(udp_ports):
+    (port,) = udp_ports(1)
+    done = annpd("fly", "missions/hover.toml", "--connect", f"udpin://127.0.0.1:{port}", "--yes", netns=False, timeout_s=60)
+    _one_line_error(done, 3, "heartbeat", str(port))
+
+
+def test_port_in_use_is_one_line(udp_ports):
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as holder:
+        holder.bind(("127.0.0.1", 0))
+        port = holder.getsockname()[1]
+        done = annpd("fly", "missions/hover.toml", "--connect", f"udpin://127.0.0.1:{port}", netns=False, timeout_s=60)
+    _one_line_error(done, 3, "in use", str(port))
