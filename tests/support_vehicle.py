@@ -30,6 +30,10 @@ from dataclasses import dataclass, field
 
 from conftest import free_udp_ports
 
+os.environ["MAVLINK20"] = "1"   # before pymavlink is imported: MAVLink 2 framing on send
+from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink  # noqa: E402,F401 - the dialect for tests
+
 LISTENING_RE = re.compile(
     r"^sim: listening offboard udp 127\.0\.0\.1:(\d+) -> 127\.0\.0\.1:(\d+), "
     r"gcs udp 127\.0\.0\.1:(\d+) -> 127\.0\.0\.1:(\d+), sysid (\d+), speed (\S+)$")
@@ -97,3 +101,40 @@ def start_vehicle(*extra_args: str, speed: str = "max") -> Iterator[VehicleProce
             stderr_text = stderr_file.read()
         vehicle.returncode = process.returncode
         vehicle.stderr_text = stderr_text
+
+
+# ---- a minimal pymavlink client for tests ---------------------------------------------------------
+
+CLIENT_SYSID = 245      # as MAVSDK: a ground station's ids, never the vehicle's
+CLIENT_COMPID = 190
+
+
+def mavlink_client(port: int) -> mavutil.mavfile:
+    """A pymavlink connection listening on 127.0.0.1:``port`` (where a vehicle link sends)."""
+    return mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common",
+                                      source_system=CLIENT_SYSID, source_component=CLIENT_COMPID)
+
+
+def wait_message(conn: mavutil.mavfile, msg_type: str | list[str], timeout_s: float = 3.0, condition=None):
+    """The next message of ``msg_type`` (for which ``condition(msg)`` holds), or None on timeout."""
+    deadline = time.monotonic() + timeout_s
+    while (left_s := deadline - time.monotonic()) > 0:
+        msg = conn.recv_match(type=msg_type, blocking=True, timeout=left_s)
+        if msg is not None and (condition is None or condition(msg)):
+            return msg
+    return None
+
+
+def command_long(conn: mavutil.mavfile, sysid: int, command: int, *params: float,
+                 compid: int = 1, timeout_s: float = 3.0):
+    """Send COMMAND_LONG ``command`` with up to 7 params (the rest NaN, as MAVSDK sends them) and
+    return its COMMAND_ACK, or None if none came within ``timeout_s``."""
+    full = list(params) + [float("nan")] * (7 - len(params))
+    conn.mav.command_long_send(sysid, compid, command, 0, *full)
+    return wait_message(conn, "COMMAND_ACK", timeout_s, lambda m: m.command == command)
+
+
+def drain(conn: mavutil.mavfile) -> None:
+    """Discard everything queued on ``conn`` (a socket left unread overflows and drops datagrams)."""
+    while conn.recv_msg() is not None:
+        pass

@@ -13,15 +13,6 @@ from sim.mavlink import px4, streams
 from sim.mavlink.streams import StreamSchedule
 
 
-@pytest.mark.parametrize(("main", "sub", "expected"), [
-    (1, 0, 65536), (2, 0, 131072), (3, 0, 196608), (6, 0, 393216), (7, 0, 458752),
-    (4, 1, 17039360), (4, 2, 33816576), (4, 3, 50593792), (4, 4, 67371008), (4, 5, 84148224),
-    (4, 6, 100925440),
-])
-def test_custom_mode_matches_px4_table(main, sub, expected):
-    assert px4.custom_mode(main, sub) == expected
-
-
 @pytest.mark.parametrize(("main", "armed", "expected"), [
     (3, False, 81), (3, True, 209), (1, False, 81), (7, True, 209), (5, False, 65), (5, True, 193),
     (4, False, 29), (4, True, 157), (6, False, 17), (6, True, 145),
@@ -37,9 +28,6 @@ def test_base_mode_offboard_body_rates():
 def test_requested_mode_custom_and_base_flags():
     assert px4.requested_mode(1, 6, 0) == (6, 0)
     assert px4.requested_mode(129, 4, 3) == (4, 3)
-    assert px4.requested_mode(1, 4, 0) == (4, 4)          # AUTO without sub mode = MISSION
-    assert px4.requested_mode(1, 3, 1) == (3, 1)          # POSCTL sub mode (ORBIT) is kept
-    assert px4.requested_mode(1, 6, 9) == (6, 0)          # other main modes ignore the sub mode
     assert px4.requested_mode(4, 0, 0) == (4, 4)          # base flags: AUTO → MISSION
     assert px4.requested_mode(64 | 8, 0, 0) == (3, 0)     # MANUAL + GUIDED → POSCTL
     assert px4.requested_mode(64 | 16, 0, 0) == (7, 0)    # MANUAL + STABILIZE → STABILIZED

@@ -234,10 +234,10 @@ class Endpoint:
     # ---- message builders (one per stream) ---------------------------------------------------
 
     def _heartbeat(self, mav: mavlink.MAVLink, t: Telemetry) -> mavlink.MAVLink_message:
-        main_mode, sub_mode = t.mode.value
+        mode = t.mode
         return mav.heartbeat_encode(
             int(self._vehicle.params.get("MAV_TYPE")), mavlink.MAV_AUTOPILOT_PX4,
-            px4.base_mode(main_mode, t.armed), px4.custom_mode(main_mode, sub_mode), t.system_status)
+            px4.base_mode(mode.value[0], t.armed), mode.custom_mode, t.system_status)
 
     def _sys_status(self, mav: mavlink.MAVLink, t: Telemetry) -> mavlink.MAVLink_message:
         health = px4.SENSORS_PRESENT
@@ -442,10 +442,11 @@ class Endpoint:
                               int(p3) if math.isfinite(p3) else 0)
 
     def _set_mode(self, base_mode_flags: int, main_mode: int, sub_mode: int) -> int:
+        # A mode this vehicle does not fly (ACRO, unknown AUTO sub modes) is refused as PX4 refuses
+        # a mode that cannot run.
         wanted = px4.requested_mode(base_mode_flags, main_mode, sub_mode)
-        try:
-            mode = FlightMode(wanted)
-        except ValueError:
+        mode = None if wanted is None else FlightMode.from_main_sub(*wanted)
+        if mode is None:
             return int(CommandResult.TEMPORARILY_REJECTED)
         return int(self._vehicle.set_mode(mode))
 

@@ -75,12 +75,6 @@ _INT32 = struct.Struct("<i")
 _FLOAT32 = struct.Struct("<f")
 
 
-def custom_mode(main_mode: int, sub_mode: int) -> int:
-    """HEARTBEAT.custom_mode of a PX4 mode: the union ``{u16 reserved; u8 main; u8 sub}`` read as
-    a little-endian uint32 (px4_custom_mode.h), i.e. ``main << 16 | sub << 24``."""
-    return (main_mode << 16) | (sub_mode << 24)
-
-
 def base_mode(main_mode: int, armed: bool, body_rate_offboard: bool = False) -> int:
     """HEARTBEAT.base_mode PX4 reports for a multicopter in ``main_mode``.
 
@@ -104,19 +98,15 @@ def base_mode(main_mode: int, armed: bool, body_rate_offboard: bool = False) -> 
 
 
 def requested_mode(base_mode_flags: int, main_mode: int, sub_mode: int) -> tuple[int, int] | None:
-    """The (main, sub) PX4 mode a DO_SET_MODE / SET_MODE asks for, or None if PX4 would refuse it.
+    """The (main, sub) PX4 mode a DO_SET_MODE / SET_MODE asks for, or None if it asks for none.
 
     As Commander.cpp ``handle_command`` (VEHICLE_CMD_DO_SET_MODE): with CUSTOM_MODE_ENABLED the
-    custom main/sub mode is used (AUTO with sub 0 means MISSION); without it the base-mode flags
-    choose AUTO → MISSION, MANUAL+GUIDED → POSCTL, MANUAL+STABILIZE → STABILIZED, MANUAL → MANUAL.
-    Anything else gives None, which PX4 answers with TEMPORARILY_REJECTED.
+    custom main/sub mode is meant (``FlightMode.from_main_sub`` then reads AUTO/0 as MISSION);
+    without it the base-mode flags choose AUTO → MISSION, MANUAL+GUIDED → POSCTL,
+    MANUAL+STABILIZE → STABILIZED, MANUAL → MANUAL.
     """
     if base_mode_flags & MODE_FLAG_CUSTOM_MODE_ENABLED:
-        if main_mode == MAIN_MODE_AUTO and sub_mode == 0:
-            return (MAIN_MODE_AUTO, SUB_MODE_AUTO_MISSION)
-        if main_mode in (MAIN_MODE_AUTO, MAIN_MODE_POSCTL):
-            return (main_mode, sub_mode)
-        return (main_mode, 0)
+        return (main_mode, sub_mode)
     if base_mode_flags & MODE_FLAG_AUTO_ENABLED:
         return (MAIN_MODE_AUTO, SUB_MODE_AUTO_MISSION)
     if base_mode_flags & MODE_FLAG_MANUAL_INPUT_ENABLED:
