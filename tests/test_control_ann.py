@@ -53,6 +53,18 @@ def test_clips_bound_weights_and_alpha():
     assert ann.u_ann == pytest.approx(-0.5)
 
 
+def test_partial_clip_moves_only_the_weights_inside_the_bound():
+    ann = SlidingModeANN(alpha0=0.095, gamma=0.0, seed=5, alpha_max=1.0, weight_max=0.01)
+    w0 = ann.weights.copy()
+    ann.update(0.0, 0.0, -1.0, 0.1)  # every weight +0.0095, the larger ones clip at 0.01
+    expected = np.minimum(w0 + 0.0095, 0.01)
+    assert np.any(expected == 0.01) and np.any(expected < 0.01)
+    assert np.allclose(ann.weights, expected, rtol=0, atol=1e-15)
+    assert ann.u_ann == pytest.approx(expected.mean(), abs=1e-15)
+    ann.update(0.0, 0.0, 1.0, 0.1)  # and back down, now from explicit weights
+    assert np.allclose(ann.weights, expected - 0.0095, rtol=0, atol=1e-15)
+
+
 def test_logistic_layer_moves_output_by_alpha_sign_dt():
     """With a non-uniform h̄ the canonical normalisation still gives Δu_ANN = −α·sign(u_PD)·dt
     at fixed inputs (Σ h̄_i²/h̄ᵀh̄ = 1), while the weights move unequally."""
@@ -106,7 +118,7 @@ def test_weights_are_read_only():
         {"alpha0": -1.0},
         {"alpha0": 5.0, "alpha_max": 1.0},
         {"gamma": -0.1},
-        {"weight_max": 0.0},
+        {"weight_max": 1e-4},
         {"boundary_layer": -1.0},
         {"alpha_leak": -1.0},
         {"hidden": "relu"},
@@ -122,9 +134,7 @@ finite = st.floats(allow_nan=False, allow_infinity=False)
 
 @settings(max_examples=200, deadline=None)
 @given(
-    steps=st.lists(
-        st.tuples(finite, finite, finite, st.floats(0.0, 1e6)), min_size=1, max_size=30
-    ),
+    steps=st.lists(st.tuples(finite, finite, finite, st.floats(0.0, 1e6)), min_size=1, max_size=30),
     hidden=st.sampled_from(["code", "logistic"]),
     phi=st.sampled_from([0.0, 0.1]),
     leak=st.sampled_from([0.0, 0.3]),

@@ -128,7 +128,13 @@ finite = st.floats(allow_nan=False, allow_infinity=False)
 
 
 @settings(max_examples=300, deadline=None)
-@given(ax=finite, ay=finite, az=finite, yaw=finite, mapping=st.sampled_from(["thrust_vector", "small_angle"]))
+@given(
+    ax=finite,
+    ay=finite,
+    az=finite,
+    yaw=finite,
+    mapping=st.sampled_from(["thrust_vector", "small_angle"]),
+)
 def test_limits_hold_for_any_finite_acceleration(ax, ay, az, yaw, mapping):
     mapper = AccelerationToAttitude(HOVER, AttitudeParams(mapping=mapping))
     q, thrust = mapper.compute(ax, ay, az, yaw)

@@ -52,7 +52,9 @@ def test_pd_part_is_shared_and_signs_are_ned():
 
 def test_velocity_error_uses_reference_velocity_and_acceleration_feed_forward():
     ctrl = make_controller("pid", HOVER, PD_ONLY)
-    sp = ctrl.update(0.0, Reference((0, 0, -3), (2.0, 0, 0), (1.0, 0, 0)), Estimate(0.0, (0, 0, -3), (1.5, 0, 0)))
+    sp = ctrl.update(
+        0.0, Reference((0, 0, -3), (2.0, 0, 0), (1.0, 0, 0)), Estimate(0.0, (0, 0, -3), (1.5, 0, 0))
+    )
     assert sp.u_pd[0] == pytest.approx(ControllerGains().xy.kd_s * 0.5)
     ax, _, _ = attitude_to_acceleration(sp.attitude_q_wxyz, sp.thrust, HOVER)
     assert ax == pytest.approx(1.0 + sp.u_pd[0])
@@ -95,7 +97,9 @@ def test_clamped_integrator_limits_the_integral_term():
     faithful = make_controller("pid", HOVER)
     for k in range(200):
         sp = faithful.update(0.1 * k, ref, replace(est, t_s=0.1 * k))
-    assert sp.u_pd[0] == pytest.approx(ControllerGains().xy.kp_s2 * 10.0 + ControllerGains().xy.ki_s3 * 10.0 * 19.9)
+    assert sp.u_pd[0] == pytest.approx(
+        ControllerGains().xy.kp_s2 * 10.0 + ControllerGains().xy.ki_s3 * 10.0 * 19.9
+    )
 
 
 def test_fcu_forwards_position_and_nonzero_velocity():
@@ -150,14 +154,25 @@ any_float = st.floats(allow_nan=True, allow_infinity=True)
 vectors = st.tuples(any_float, any_float, any_float)
 samples = st.tuples(
     any_float,  # t_s offset
-    vectors, vectors, vectors, any_float,  # reference p, v, a, yaw
-    vectors, vectors,  # estimate p, v
+    vectors,
+    vectors,
+    vectors,
+    any_float,  # reference p, v, a, yaw
+    vectors,
+    vectors,  # estimate p, v
 )
 
 
 def setpoint_is_finite(sp: Setpoint) -> bool:
     values = [sp.yaw_rad]
-    for field in (sp.attitude_q_wxyz, sp.position_ned_m, sp.velocity_ned_mps, sp.u_pd, sp.u_ann, sp.alpha):
+    for field in (
+        sp.attitude_q_wxyz,
+        sp.position_ned_m,
+        sp.velocity_ned_mps,
+        sp.u_pd,
+        sp.u_ann,
+        sp.alpha,
+    ):
         values.extend(field or ())
     if sp.thrust is not None:
         values.append(sp.thrust)
@@ -165,7 +180,9 @@ def setpoint_is_finite(sp: Setpoint) -> bool:
 
 
 @settings(max_examples=150, deadline=None)
-@given(name=st.sampled_from(["annpd", "pid", "fcu"]), steps=st.lists(samples, min_size=1, max_size=12))
+@given(
+    name=st.sampled_from(["annpd", "pid", "fcu"]), steps=st.lists(samples, min_size=1, max_size=12)
+)
 def test_no_input_ever_produces_a_non_finite_setpoint(name, steps):
     """Any mix of NaN, ±inf and huge finite values: every setpoint is finite, thrust within
     limits, the quaternion unit, and ``fault`` is set whenever an input used was not finite."""

@@ -66,14 +66,18 @@ def tail_mean_abs(values: list[float], rate_hz: float, seconds: float = 10.0) ->
 
 def tail_peak_to_peak(values: list[float], rate_hz: float, seconds: float = 10.0) -> float:
     """max − min over the last ``seconds``."""
-    tail = values[-int(seconds * rate_hz):]
+    tail = values[-int(seconds * rate_hz) :]
     return max(tail) - min(tail)
 
 
 def default_ann() -> SlidingModeANN:
     return SlidingModeANN(
-        ANN.n_hidden, ANN.alpha0_mps3, ANN.gamma_ps2, seed=0,
-        alpha_max=ANN.alpha_max_mps3, weight_max=ANN.weight_max_mps2,
+        ANN.n_hidden,
+        ANN.alpha0_mps3,
+        ANN.gamma_ps2,
+        seed=0,
+        alpha_max=ANN.alpha_max_mps3,
+        weight_max=ANN.weight_max_mps2,
     )
 
 
@@ -113,8 +117,11 @@ def test_time_scaling_does_not_limit_cycle_with_an_actuator_lag(rate_hz):
     assert tail_peak_to_peak(errors, rate_hz) < 0.05 * PD_OFFSET_M
     u_to_mps2 = GAINS.xy.kp_s2 / 2.0  # the authors' kp_xy is 2.0 in their units
     unscaled = SlidingModeANN(
-        alpha0=0.1 * u_to_mps2, gamma=1.0, seed=0,
-        alpha_max=10.0 * u_to_mps2, weight_max=ANN.weight_max_mps2,
+        alpha0=0.1 * u_to_mps2,
+        gamma=1.0,
+        seed=0,
+        alpha_max=10.0 * u_to_mps2,
+        weight_max=ANN.weight_max_mps2,
     )
     errors, _ = fly(rate_hz, ann=unscaled, lag_s=0.1)
     assert tail_peak_to_peak(errors, rate_hz) > 1.0 * PD_OFFSET_M

@@ -52,8 +52,24 @@ class SlidingModeANN:
     """
 
     __slots__ = (
-        "_n_hidden", "_alpha0", "_gamma", "_alpha_max", "_weight_max", "_phi", "_leak", "_hidden",
-        "_seed_sequence", "_v1", "_v2", "_w", "_alpha", "_u_ann",
+        "_alpha",
+        "_alpha0",
+        "_alpha_max",
+        "_gamma",
+        "_hidden",
+        "_leak",
+        "_n_hidden",
+        "_phi",
+        "_seed_sequence",
+        "_u_ann",
+        "_v1",
+        "_v2",
+        "_w",
+        "_w_max",
+        "_w_mean",
+        "_w_min",
+        "_w_shift",
+        "_weight_max",
     )
 
     def __init__(
@@ -76,8 +92,10 @@ class SlidingModeANN:
             raise ValueError(f"n_hidden must be >= 1, got {n_hidden}")
         if not 0.0 <= alpha0 <= alpha_max:
             raise ValueError(f"need 0 <= alpha0 <= alpha_max, got {alpha0}, {alpha_max}")
-        if gamma < 0.0 or weight_max <= 0.0 or boundary_layer < 0.0 or alpha_leak < 0.0:
-            raise ValueError("gamma, boundary_layer and alpha_leak must be >= 0, weight_max > 0")
+        if gamma < 0.0 or boundary_layer < 0.0 or alpha_leak < 0.0:
+            raise ValueError("gamma, boundary_layer and alpha_leak must be >= 0")
+        if weight_max < ANN_WEIGHT_INIT_MAX:
+            raise ValueError(f"weight_max must be >= the initial weights' {ANN_WEIGHT_INIT_MAX}")
         if hidden not in _HIDDEN_LAYERS:
             raise ValueError(f"hidden must be one of {_HIDDEN_LAYERS}, got {hidden!r}")
         self._n_hidden = int(n_hidden)
@@ -96,7 +114,14 @@ class SlidingModeANN:
         v = np.random.default_rng(v_seed).uniform(-1.0, 1.0, size=(2, self._n_hidden))
         self._v1 = [float(x) for x in v[0]]
         self._v2 = [float(x) for x in v[1]]
+        # Weights are w_i = _w[i] + _w_shift: in the "code" layer every weight moves by the same
+        # step, so a step that clips nothing only moves the shift (O(1) instead of O(n2) per step;
+        # _w_min/_w_max are the extremes of _w, to know when a clip may bite; _w_mean its mean).
         self._w: list[float] = []
+        self._w_shift = 0.0
+        self._w_min = 0.0
+        self._w_max = 0.0
+        self._w_mean = 0.0
         self._alpha = 0.0
         self._u_ann = 0.0
         self.reset()
@@ -104,7 +129,7 @@ class SlidingModeANN:
     @property
     def weights(self) -> np.ndarray:
         """The output weights w (n_hidden,), m/s²; a read-only copy."""
-        w = np.array(self._w)
+        w = np.array(self._w) + self._w_shift
         w.flags.writeable = False
         return w
 
@@ -122,7 +147,7 @@ class SlidingModeANN:
         """Learn from scratch: α = α0 and the seeded initial weights (identical on every reset)."""
         # A fresh generator from the same SeedSequence replays the same draws.
         rng = np.random.default_rng(self._seed_sequence)
-        self._w = [float(x) for x in rng.uniform(0.0, ANN_WEIGHT_INIT_MAX, self._n_hidden)]
+        self._set_weights([float(x) for x in rng.uniform(0.0, ANN_WEIGHT_INIT_MAX, self._n_hidden)])
         self._alpha = self._alpha0
         self._u_ann = self._output(self._hidden_normalised(0.0, 0.0))
 
@@ -136,23 +161,24 @@ class SlidingModeANN:
         hbar = self._hidden_normalised(e, e_dot)
         if self._phi > 0.0:
             s = u_pd / self._phi
-            sgn = 1.0 if s > 1.0 else (-1.0 if s < -1.0 else s)
+            sgn = min(max(s, -1.0), 1.0)
         else:
             sgn = 1.0 if u_pd > 0.0 else (-1.0 if u_pd < 0.0 else 0.0)
         alpha = self._alpha
         wm = self._weight_max
         if hbar is None:
             # "code" layer: h̄_i/(h̄ᵀh̄) = 1 for every i, so every weight moves by the same step.
-            dw = -alpha * sgn * dt_s
-            self._w = [wm if x > wm else (-wm if x < -wm else x) for x in [w + dw for w in self._w]]
+            shift = self._w_shift - alpha * sgn * dt_s
+            if self._w_max + shift <= wm and self._w_min + shift >= -wm:
+                self._w_shift = shift
+            else:
+                self._set_weights([min(max(w + shift, -wm), wm) for w in self._w])
         else:
             k = -alpha * sgn * dt_s / sum(h * h for h in hbar)
-            self._w = [
-                wm if x > wm else (-wm if x < -wm else x)
-                for x in [w + k * h for w, h in zip(self._w, hbar)]
-            ]
+            shift = self._w_shift
+            self._set_weights([min(max(w + shift + k * h, -wm), wm) for w, h in zip(self._w, hbar)])
         a = alpha + (2.0 * self._gamma * abs(u_pd) - self._leak * alpha) * dt_s
-        self._alpha = self._alpha_max if a > self._alpha_max else (0.0 if a < 0.0 else a)
+        self._alpha = min(max(a, 0.0), self._alpha_max)
         self._u_ann = self._output(hbar)
         return self._u_ann
 
@@ -160,8 +186,8 @@ class SlidingModeANN:
         """h̄ (eqs 16-17) for the logistic layer; None for the "code" layer, where h̄ ≡ 1/n2."""
         if self._hidden == "code":
             return None
-        x1 = 1.0 if e > 1.0 else (-1.0 if e < -1.0 else e)
-        x2 = 1.0 if e_dot > 1.0 else (-1.0 if e_dot < -1.0 else e_dot)
+        x1 = min(max(e, -1.0), 1.0)
+        x2 = min(max(e_dot, -1.0), 1.0)
         h = [1.0 / (1.0 + math.exp(-(a * x1 + b * x2))) for a, b in zip(self._v1, self._v2)]
         total = sum(h)
         return [x / total for x in h]
@@ -169,5 +195,13 @@ class SlidingModeANN:
     def _output(self, hbar: list[float] | None) -> float:
         """u_ANN = h̄ᵀw (eq 15)."""
         if hbar is None:
-            return sum(self._w) / self._n_hidden
-        return sum(h * w for h, w in zip(hbar, self._w))
+            return self._w_mean + self._w_shift
+        return sum(h * w for h, w in zip(hbar, self._w)) + self._w_shift
+
+    def _set_weights(self, w: list[float]) -> None:
+        """Store explicit weights (shift 0)."""
+        self._w = w
+        self._w_shift = 0.0
+        self._w_min = min(w)
+        self._w_max = max(w)
+        self._w_mean = sum(w) / len(w)

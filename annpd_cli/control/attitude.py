@@ -15,6 +15,7 @@ from annpd_cli.control.gains import GRAVITY_MPS2, AttitudeParams
 from annpd_cli.state import Quaternion, Vector3
 
 MAPPINGS = ("thrust_vector", "small_angle")
+_DEFAULT_PARAMS = AttitudeParams()
 
 
 class AccelerationToAttitude:
@@ -44,11 +45,17 @@ class AccelerationToAttitude:
     """
 
     __slots__ = (
-        "_hover_thrust", "_tilt_max_rad", "_tan_tilt_max", "_thrust_min", "_thrust_max",
-        "_small_angle", "_f_up_min_mps2", "_f_max_mps2",
+        "_f_max_mps2",
+        "_f_up_min_mps2",
+        "_hover_thrust",
+        "_small_angle",
+        "_tan_tilt_max",
+        "_thrust_max",
+        "_thrust_min",
+        "_tilt_max_rad",
     )
 
-    def __init__(self, hover_thrust: float, params: AttitudeParams = AttitudeParams()) -> None:
+    def __init__(self, hover_thrust: float, params: AttitudeParams = _DEFAULT_PARAMS) -> None:
         """``hover_thrust``: normalised thrust that holds 1 g (MPC_THR_HOVER), in (thrust_min,
         thrust_max]."""
         if params.mapping not in MAPPINGS:
@@ -74,9 +81,7 @@ class AccelerationToAttitude:
         """Return (q_wxyz, thrust) for the desired NED acceleration (m/s²) and yaw (rad)."""
         if self._small_angle:
             return self._small_angle_map(ax, ay, az, yaw_rad)
-        f_up = GRAVITY_MPS2 - az
-        if f_up < self._f_up_min_mps2:
-            f_up = self._f_up_min_mps2
+        f_up = max(GRAVITY_MPS2 - az, self._f_up_min_mps2)
         f_h = math.hypot(ax, ay)
         f_h_max = f_up * self._tan_tilt_max
         f_total = math.hypot(f_h, f_up)
@@ -134,9 +139,15 @@ def _body_z_to_quaternion(bz0: float, bz1: float, bz2: float, yaw_rad: float) ->
 
 
 def dcm_to_quaternion(
-    r00: float, r01: float, r02: float,
-    r10: float, r11: float, r12: float,
-    r20: float, r21: float, r22: float,
+    r00: float,
+    r01: float,
+    r02: float,
+    r10: float,
+    r11: float,
+    r12: float,
+    r20: float,
+    r21: float,
+    r22: float,
 ) -> Quaternion:
     """Rotation matrix (row-major, body→NED) → unit quaternion (w, x, y, z) with w ≥ 0.
 

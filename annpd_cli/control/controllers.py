@@ -88,7 +88,7 @@ class _AccelerationController(ABC):
     return the last safe setpoint with ``fault`` set.
     """
 
-    __slots__ = ("_gains", "_mapper", "_hover_thrust", "_last_t_s", "_last_setpoint")
+    __slots__ = ("_gains", "_hover_thrust", "_last_setpoint", "_last_t_s", "_mapper")
 
     def __init__(self, hover_thrust: float, gains: ControllerGains) -> None:
         self._gains = gains
@@ -110,7 +110,11 @@ class _AccelerationController(ABC):
         dt_s = 0.0 if self._last_t_s is None else t_s - self._last_t_s
         if not (dt_s >= 0.0 and math.isfinite(dt_s)):
             return self._hold("time went backwards", reference.yaw_rad)
-        pr, vr, ar = reference.position_ned_m, reference.velocity_ned_mps, reference.acceleration_ned_mps2
+        pr, vr, ar = (
+            reference.position_ned_m,
+            reference.velocity_ned_mps,
+            reference.acceleration_ned_mps2,
+        )
         p, v = estimate.position_ned_m, estimate.velocity_ned_mps
         ex, ey, ez = pr[0] - p[0], pr[1] - p[1], pr[2] - p[2]
         edx, edy, edz = vr[0] - v[0], vr[1] - v[1], vr[2] - v[2]
@@ -123,8 +127,13 @@ class _AccelerationController(ABC):
         if not (math.isfinite(thrust) and all(math.isfinite(c) for c in q)):
             return self._hold("non-finite attitude", yaw)
         sp = Setpoint(
-            kind="attitude", attitude_q_wxyz=q, thrust=thrust, yaw_rad=yaw,
-            u_pd=u_pd, u_ann=u_ann, alpha=alpha,
+            kind="attitude",
+            attitude_q_wxyz=q,
+            thrust=thrust,
+            yaw_rad=yaw,
+            u_pd=u_pd,
+            u_ann=u_ann,
+            alpha=alpha,
         )
         self._last_t_s = t_s
         self._last_setpoint = sp
@@ -143,8 +152,11 @@ class _AccelerationController(ABC):
             return replace(self._last_setpoint, fault=reason)
         yaw = yaw_rad if math.isfinite(yaw_rad) else 0.0
         return Setpoint(
-            kind="attitude", attitude_q_wxyz=euler_to_quaternion(0.0, 0.0, yaw),
-            thrust=self._hover_thrust, yaw_rad=yaw, fault=reason,
+            kind="attitude",
+            attitude_q_wxyz=euler_to_quaternion(0.0, 0.0, yaw),
+            thrust=self._hover_thrust,
+            yaw_rad=yaw,
+            fault=reason,
         )
 
 
@@ -162,7 +174,7 @@ class AnnPdController(_AccelerationController):
     commented out). ``seed`` fixes the networks' initial weights (one child stream per axis).
     """
 
-    __slots__ = ("_pd", "_ann")
+    __slots__ = ("_ann", "_pd")
 
     def __init__(
         self, hover_thrust: float, gains: ControllerGains | None = None, seed: int | None = None
@@ -172,7 +184,8 @@ class AnnPdController(_AccelerationController):
         self._pd = (PidAxis(gains.xy), PidAxis(gains.xy), PidAxis(gains.z))
         seeds = np.random.SeedSequence(seed).spawn(3)
         self._ann = tuple(
-            _make_ann(params, s) for params, s in zip((gains.ann_xy, gains.ann_xy, gains.ann_z), seeds)
+            _make_ann(params, s)
+            for params, s in zip((gains.ann_xy, gains.ann_xy, gains.ann_z), seeds)
         )
 
     @property
@@ -196,17 +209,26 @@ class AnnPdController(_AccelerationController):
         uay = ny.update(ey, edy, upy, dt_s)
         uaz = nz.update(ez, edz, upz, dt_s)
         return (
-            upx - uax, upy - uay, upz - uaz,
-            (upx, upy, upz), (uax, uay, uaz), (nx.alpha, ny.alpha, nz.alpha),
+            upx - uax,
+            upy - uay,
+            upz - uaz,
+            (upx, upy, upz),
+            (uax, uay, uaz),
+            (nx.alpha, ny.alpha, nz.alpha),
         )
 
 
 def _make_ann(params: AnnParams, seed: np.random.SeedSequence) -> SlidingModeANN:
     """A network with the given parameters."""
     return SlidingModeANN(
-        params.n_hidden, params.alpha0_mps3, params.gamma_ps2, seed,
-        alpha_max=params.alpha_max_mps3, weight_max=params.weight_max_mps2,
-        boundary_layer=params.boundary_layer_mps2, alpha_leak=params.alpha_leak_per_s,
+        params.n_hidden,
+        params.alpha0_mps3,
+        params.gamma_ps2,
+        seed,
+        alpha_max=params.alpha_max_mps3,
+        weight_max=params.weight_max_mps2,
+        boundary_layer=params.boundary_layer_mps2,
+        alpha_leak=params.alpha_leak_per_s,
         hidden=params.hidden,
     )
 
@@ -271,13 +293,17 @@ class FcuController:
                 return replace(self._last_setpoint, fault=f"non-finite {bad}")
             yaw = reference.yaw_rad if math.isfinite(reference.yaw_rad) else 0.0
             return Setpoint(
-                kind="position", velocity_ned_mps=(0.0, 0.0, 0.0), yaw_rad=yaw,
+                kind="position",
+                velocity_ned_mps=(0.0, 0.0, 0.0),
+                yaw_rad=yaw,
                 fault=f"non-finite {bad}",
             )
         v = reference.velocity_ned_mps
         sp = Setpoint(
-            kind="position", position_ned_m=reference.position_ned_m,
-            velocity_ned_mps=v if (v[0] or v[1] or v[2]) else None, yaw_rad=reference.yaw_rad,
+            kind="position",
+            position_ned_m=reference.position_ned_m,
+            velocity_ned_mps=v if (v[0] or v[1] or v[2]) else None,
+            yaw_rad=reference.yaw_rad,
         )
         self._last_setpoint = sp
         return sp

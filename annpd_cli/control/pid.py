@@ -25,7 +25,7 @@ class PidAxis:
     sample period.
     """
 
-    __slots__ = ("_kp", "_ki", "_kd", "_integrator", "_integral_limit_m_s", "_integral_m_s")
+    __slots__ = ("_integral_limit_m_s", "_integral_m_s", "_integrator", "_kd", "_ki", "_kp")
 
     def __init__(
         self, gains: AxisGains, integrator: str = "none", integral_limit_mps2: float = math.inf
@@ -71,7 +71,7 @@ class PidAxis:
             return u_pd
         integral = self._integral_m_s + e * dt_s
         lim = self._integral_limit_m_s
-        integral = lim if integral > lim else (-lim if integral < -lim else integral)
+        integral = min(max(integral, -lim), lim)
         if math.isfinite(integral):
             self._integral_m_s = integral
         return u_pd + self._ki * integral
