@@ -1,0 +1,122 @@
+"""Control allocation: the corrected pseudo-inverse of eq 12 with PX4's sequential desaturation.
+
+The mix is B⁺ (eq 14, corrected) in command units, with its columns normalised as PX4's
+``ControlAllocationPseudoInverse::updateControlAllocationMatrixScale`` does, so that the rate
+controller's normalised torques mean what they mean on PX4. It is computed once and never
+remapped after a rotor failure (the paper's premise): a dead rotor keeps being commanded.
+Desaturation follows ``ControlAllocationSequentialDesaturation::mixAirmodeDisabled`` (MC_AIRMODE
+0): thrust is never raised to unsaturate, roll/pitch are kept before yaw, yaw is lowest priority.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim.physics.airframe import FLU_TO_FRD, ROTOR_COUNT, AirframeParams, allocation_pinv_flu
+from sim.physics.rotation import Vec3
+
+MINIMUM_YAW_MARGIN = 0.15  # PX4: yaw may push the upper limit by 15 % before thrust gives way
+
+
+def normalised_mix(params: AirframeParams) -> np.ndarray:
+    """The 6×4 mix from [thrust, τx, τy, τz] (normalised, FRD) to motor commands 0..1."""
+    # Commands c = Ω²/Ω_max², and the FRD wrench is FLU_TO_FRD · (FLU wrench).
+    mix = allocation_pinv_flu(params) @ FLU_TO_FRD / params.omega_max_radps**2
+    thrust, roll, pitch, yaw = mix[:, 0], mix[:, 1], mix[:, 2], mix[:, 3]
+    nz_roll = np.count_nonzero(np.abs(roll / np.abs(roll).max()) > 1e-3)
+    nz_pitch = np.count_nonzero(np.abs(pitch / np.abs(pitch).max()) > 1e-3)
+    rp_scale = max(np.sqrt(roll @ roll / (nz_roll / 2.0)), np.sqrt(pitch @ pitch / (nz_pitch / 2.0)))
+    out = np.empty_like(mix)
+    out[:, 0] = thrust / np.abs(thrust).mean()
+    out[:, 1] = roll / rp_scale
+    out[:, 2] = pitch / rp_scale
+    out[:, 3] = yaw / yaw.max()
+    return out
+
+
+class Allocator:
+    """Inputs: ``update(thrust, torque)``; outputs motor commands 0..1 and the saturation flags.
+
+    thrust: normalised collective 0..1 (1 = every rotor at full command); torque: normalised FRD.
+    """
+
+    def __init__(self, params: AirframeParams) -> None:
+        mix = normalised_mix(params)
+        self._thrust = tuple(float(v) for v in mix[:, 0])
+        self._roll = tuple(float(v) for v in mix[:, 1])
+        self._pitch = tuple(float(v) for v in mix[:, 2])
+        self._yaw = tuple(float(v) for v in mix[:, 3])
+        # Effectiveness (pseudo-inverse of the mix): what torque a command vector delivers.
+        eff = np.linalg.pinv(mix)
+        self._eff_torque = tuple(tuple(float(v) for v in eff[k]) for k in (1, 2, 3))
+        self.commands = [0.0] * ROTOR_COUNT
+        self.saturation_positive = (False, False, False)
+        self.saturation_negative = (False, False, False)
+
+    def update(self, thrust: float, torque: Vec3) -> list[float]:
+        """Allocate; returns (and keeps in ``commands``) the six motor commands, clipped to 0..1."""
+        tx, ty, tz = torque
+        tv, rv, pv, yv = self._thrust, self._roll, self._pitch, self._yaw
+        sp = [tv[i] * thrust + rv[i] * tx + pv[i] * ty for i in range(ROTOR_COUNT)]
+        _desaturate(sp, tv, 1.0, reduce_only=True)
+        _desaturate(sp, rv, 1.0, reduce_only=False)
+        _desaturate(sp, pv, 1.0, reduce_only=False)
+        for i in range(ROTOR_COUNT):
+            sp[i] += yv[i] * tz
+        _desaturate(sp, yv, 1.0 + MINIMUM_YAW_MARGIN, reduce_only=False)
+        _desaturate(sp, tv, 1.0, reduce_only=True)
+        for i in range(ROTOR_COUNT):
+            c = sp[i]
+            sp[i] = 0.0 if c < 0.0 else (1.0 if c > 1.0 else c)
+        self.commands = sp
+        # Unallocated torque per axis sets the rate integrators' anti-windup flags.
+        pos = []
+        neg = []
+        for k, want in enumerate(torque):
+            row = self._eff_torque[k]
+            got = sum(row[i] * sp[i] for i in range(ROTOR_COUNT))
+            miss = want - got
+            pos.append(miss > 1e-3)
+            neg.append(miss < -1e-3)
+        self.saturation_positive = (pos[0], pos[1], pos[2])
+        self.saturation_negative = (neg[0], neg[1], neg[2])
+        return sp
+
+
+def _gain(sp: list[float], vec: tuple[float, ...], upper: float) -> float:
+    """PX4 ``computeDesaturationGain``: the shift along vec that best unsaturates sp in [0, upper]."""
+    k_min = 0.0
+    k_max = 0.0
+    for i in range(ROTOR_COUNT):
+        v = vec[i]
+        if -1e-6 < v < 1e-6:
+            continue
+        s = sp[i]
+        if s < 0.0:
+            k = -s / v
+        elif s > upper:
+            k = (upper - s) / v
+        else:
+            continue
+        if k < k_min:
+            k_min = k
+        if k > k_max:
+            k_max = k
+    return k_min + k_max
+
+
+def _desaturate(sp: list[float], vec: tuple[float, ...], upper: float, reduce_only: bool) -> None:
+    """PX4 ``desaturateActuators``: shift along vec, then half of the remaining correction.
+
+    reduce_only (for thrust): only a decrease is allowed, never an increase.
+    """
+    k = _gain(sp, vec, upper)
+    if reduce_only and k > 0.0:
+        return
+    for i in range(ROTOR_COUNT):
+        sp[i] += k * vec[i]
+    k = 0.5 * _gain(sp, vec, upper)
+    if reduce_only and k > 0.0:
+        return
+    for i in range(ROTOR_COUNT):
+        sp[i] += k * vec[i]

@@ -1,0 +1,1 @@
+"""Environment of the built-in vehicle: wind (mean, Dryden turbulence, gust), GPS, IMU, estimator."""

@@ -1,0 +1,36 @@
+"""Seeded noise streams: one independent numpy Generator per named source.
+
+Each stream is keyed by (seed, crc32 of its name), so adding a new source never shifts the draws of
+the existing ones. Draws come in blocks so the 500 Hz loop pays ~0.1 µs per sample, not ~1 µs.
+"""
+
+from __future__ import annotations
+
+import zlib
+
+import numpy as np
+
+
+def noise_generator(seed: int, source: str) -> np.random.Generator:
+    """The Generator of noise source ``source`` for configuration seed ``seed``."""
+    return np.random.default_rng(np.random.SeedSequence(entropy=seed, spawn_key=(zlib.crc32(source.encode()),)))
+
+
+class NormalStream:
+    """Standard normal samples of one named source, drawn in blocks; ``next()`` → float."""
+
+    BLOCK = 4096
+
+    def __init__(self, seed: int, source: str) -> None:
+        self._rng = noise_generator(seed, source)
+        self._block: list[float] = []
+        self._index = 0
+
+    def next(self) -> float:
+        """One N(0, 1) sample."""
+        if self._index >= len(self._block):
+            self._block = self._rng.standard_normal(self.BLOCK).tolist()
+            self._index = 0
+        v = self._block[self._index]
+        self._index += 1
+        return v

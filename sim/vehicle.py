@@ -1,0 +1,251 @@
+"""The vehicle facade: physics + environment + autopilot of the built-in Y6, one object, one clock.
+
+This is the seam between the pure core and the MAVLink endpoint (``sim.mavlink``): the endpoint
+calls ``step()`` at the pace its clock decides, forwards commands and setpoints, and streams
+``telemetry()``. Everything here is deterministic: the same config and the same sequence of calls
+give a bit-identical trajectory.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from sim.autopilot.autopilot import FAILURE_OFF, FAILURE_OK, MOTOR_UNIT, SEVERITY_CRITICAL, SEVERITY_INFO, Autopilot
+from sim.autopilot.modes import CommandResult, FlightMode, LandedState
+from sim.autopilot.params import Parameters
+from sim.environment.navigation import NavigationEstimator, SensorParams
+from sim.environment.wind import WindModel, WindParams
+from sim.physics.airframe import ROTOR_COUNT, AirframeParams
+from sim.physics.battery import Battery, BatteryParams
+from sim.physics.multirotor import Multirotor
+
+EARTH_RADIUS_M = 6378137.0  # WGS-84 equatorial radius, for the flat-earth lat/lon of the estimate
+
+# MAV_STATE values.
+MAV_STATE_STANDBY = 3
+MAV_STATE_ACTIVE = 4
+MAV_STATE_CRITICAL = 5
+
+
+@dataclass
+class VehicleConfig:
+    """What the command line of ``python -m sim`` configures."""
+
+    seed: int = 1
+    mass_kg: float | None = None  # None: the nominal 2.206 kg; else the real mass (params keep nominal)
+    wind_speed_mps: float = 0.0
+    wind_from_deg: float = 0.0
+    turbulence: str = "none"  # none|light|moderate|severe (Dryden, MIL-F-8785C)
+    noise: bool = True  # False: no turbulence, GPS/IMU noise or estimator lag (analytic tests)
+    home_lat_deg: float = 47.397742  # PX4 SITL home
+    home_lon_deg: float = 8.545594
+    home_alt_m: float = 488.0
+    gust_start_s: float | None = None  # optional gust window (vehicle time), added along the mean wind
+    gust_duration_s: float = 0.0
+    gust_speed_mps: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Telemetry:
+    """A snapshot of what the endpoint streams. Estimate fields = what PX4's EKF would publish.
+
+    Frames: local NED (m, m/s, m/s²; origin = home), body FRD (rad/s), quaternions (w, x, y, z)
+    body → NED. ``motor_outputs`` are the commands 0..1 sent to the ESCs (a dead rotor reads 0.0).
+    """
+
+    time_us: int
+    armed: bool
+    mode: FlightMode
+    landed_state: LandedState
+    system_status: int  # MAV_STATE
+    failsafe: bool
+    position_ned_m: tuple
+    velocity_ned_mps: tuple
+    acceleration_ned_mps2: tuple
+    attitude_q_wxyz: tuple
+    angular_rate_frd_radps: tuple
+    local_position_valid: bool
+    global_position_valid: bool
+    lat_deg: float
+    lon_deg: float
+    alt_msl_m: float
+    alt_rel_m: float
+    home_ned_m: tuple
+    home_lat_deg: float
+    home_lon_deg: float
+    home_alt_m: float
+    motor_outputs: tuple
+    motor_failed: tuple
+    battery_voltage_v: float
+    battery_remaining_pct: float
+    battery_current_a: float
+    sensors_healthy: bool
+    true_position_ned_m: tuple
+    true_velocity_ned_mps: tuple
+    true_attitude_q_wxyz: tuple
+    attitude_setpoint_q_wxyz: tuple
+    thrust_setpoint: float
+
+
+class Vehicle:
+    """The built-in Y6 hexacopter with its PX4-like autopilot (see module docstring)."""
+
+    PHYSICS_DT_S: float = 0.002  # fixed 500 Hz
+    _STEP_US = 2000
+    _WIND_EVERY = 10  # turbulence filters at 50 Hz
+    _BATTERY_EVERY = 50  # battery at 10 Hz
+
+    def __init__(self, config: VehicleConfig) -> None:
+        self.config = config
+        self.airframe = AirframeParams()
+        self.params = Parameters({"MPC_THR_HOVER": self.airframe.hover_thrust()})
+        self._physics = Multirotor(self.airframe, config.mass_kg)
+        turbulence = config.turbulence if config.noise else "none"
+        self._wind = WindModel(
+            WindParams(config.wind_speed_mps, config.wind_from_deg, turbulence, config.gust_start_s,
+                       config.gust_duration_s, config.gust_speed_mps),
+            config.seed,
+        )
+        self._physics.set_wind(self._wind.wind_ned_mps)
+        self._nav = NavigationEstimator(SensorParams(), config.seed, self.PHYSICS_DT_S, config.noise)
+        self._autopilot = Autopilot(self.params, self.airframe)
+        self._battery = Battery(BatteryParams())
+        self._step = 0
+        self._cos_home_lat = math.cos(math.radians(config.home_lat_deg))
+        self._publish_estimate()
+
+    # -- clock ---------------------------------------------------------------------------------------
+    @property
+    def time_us(self) -> int:
+        """Vehicle time since boot, µs."""
+        return self._step * self._STEP_US
+
+    def step(self) -> None:
+        """Advance one physics step (2 ms), running every loop due at this time."""
+        k = self._step
+        phys = self._physics
+        ap = self._autopilot
+        commands = ap.update(k * self._STEP_US)
+        phys.set_motor_commands(commands)
+        if k % self._WIND_EVERY == 0:
+            v = phys.velocity_ned_mps
+            w = self._wind.wind_ned_mps
+            airspeed = math.sqrt((v[0] - w[0]) ** 2 + (v[1] - w[1]) ** 2 + (v[2] - w[2]) ** 2)
+            phys.set_wind(self._wind.update(k * self.PHYSICS_DT_S, self._WIND_EVERY * self.PHYSICS_DT_S,
+                                            -phys.position_ned_m[2], airspeed))
+        phys.update(self.PHYSICS_DT_S)
+        if k % self._BATTERY_EVERY == 0:
+            self._battery.update(commands, self._BATTERY_EVERY * self.PHYSICS_DT_S)
+        self._step = k + 1
+        self._nav.update(phys.position_ned_m, phys.velocity_ned_mps, phys.acceleration_ned_mps2,
+                         phys.attitude_q, phys.rate_frd_radps)
+        self._publish_estimate()
+
+    def _publish_estimate(self) -> None:
+        nav = self._nav
+        self._autopilot.set_estimate(nav.position_ned_m, nav.velocity_ned_mps, nav.acceleration_ned_mps2,
+                                     nav.attitude_q, nav.rate_frd_radps, nav.local_position_valid)
+
+    # -- commander -----------------------------------------------------------------------------------
+    def arm(self, forced: bool = False) -> CommandResult:
+        """MAV_CMD_COMPONENT_ARM_DISARM p1=1 (checks: estimate valid, landed, mode can run)."""
+        return self._autopilot.arm(forced)
+
+    def disarm(self, forced: bool = False) -> CommandResult:
+        """MAV_CMD_COMPONENT_ARM_DISARM p1=0; in the air only if forced."""
+        return self._autopilot.disarm(forced)
+
+    def set_mode(self, mode: FlightMode) -> CommandResult:
+        """MAV_CMD_DO_SET_MODE / SET_MODE."""
+        return self._autopilot.set_mode(mode)
+
+    def takeoff(self, altitude_m: float | None = None) -> CommandResult:
+        """MAV_CMD_NAV_TAKEOFF to ``altitude_m`` above home (None or NaN: MIS_TAKEOFF_ALT)."""
+        return self._autopilot.takeoff(altitude_m)
+
+    def land(self) -> CommandResult:
+        """MAV_CMD_NAV_LAND at the current position."""
+        return self._autopilot.land()
+
+    def return_to_launch(self) -> CommandResult:
+        """MAV_CMD_NAV_RETURN_TO_LAUNCH."""
+        return self._autopilot.return_to_launch()
+
+    def inject_failure(self, unit: int, failure_type: int, instance: int) -> CommandResult:
+        """MAV_CMD_INJECT_FAILURE: motor (101) OFF (1) stops, OK (0) restores; instance 1-6, 0 = all.
+
+        DENIED when SYS_FAILURE_EN is 0 or the instance is out of range; UNSUPPORTED for other
+        units or types. A stopped rotor gives zero thrust and torque; the allocation is unchanged.
+        """
+        ap = self._autopilot
+        if int(self.params.get("SYS_FAILURE_EN")) == 0:
+            ap.status_text(SEVERITY_CRITICAL, "Failure injection disabled (SYS_FAILURE_EN = 0)")
+            return CommandResult.DENIED
+        if unit != MOTOR_UNIT or failure_type not in (FAILURE_OK, FAILURE_OFF):
+            return CommandResult.UNSUPPORTED
+        if not 0 <= instance <= ROTOR_COUNT:
+            return CommandResult.DENIED
+        indices = range(ROTOR_COUNT) if instance == 0 else (instance - 1,)
+        failed = failure_type == FAILURE_OFF
+        for i in indices:
+            self._physics.set_rotor_failed(i, failed)
+        which = "all motors" if instance == 0 else f"motor {instance}"
+        ap.status_text(SEVERITY_INFO, f"Failure injected: {which} {'off' if failed else 'ok'}")
+        return CommandResult.ACCEPTED
+
+    # -- offboard ------------------------------------------------------------------------------------
+    def set_attitude_target(self, type_mask: int, q_wxyz, body_rates_frd_radps, thrust: float) -> None:
+        """SET_ATTITUDE_TARGET: proof of life always; applied only in OFFBOARD (PX4 mavlink_receiver.cpp).
+
+        thrust: normalised collective 0..1 (the endpoint passes -thrust_body[2] when mask bit 32 is set).
+        """
+        self._autopilot.set_attitude_target(type_mask, tuple(q_wxyz), tuple(body_rates_frd_radps), thrust)
+
+    def set_position_target_local_ned(self, type_mask: int, frame: int, position_ned_m, velocity_ned_mps,
+                                      acceleration_ned_mps2, yaw_rad: float, yaw_rate_radps: float) -> bool:
+        """SET_POSITION_TARGET_LOCAL_NED (MAV_FRAME_LOCAL_NED or BODY_NED); False if rejected."""
+        return self._autopilot.set_position_target_local_ned(
+            type_mask, frame, tuple(position_ned_m), tuple(velocity_ned_mps), tuple(acceleration_ned_mps2),
+            yaw_rad, yaw_rate_radps)
+
+    # -- state ---------------------------------------------------------------------------------------
+    @property
+    def state_revision(self) -> int:
+        """Increments on every arm/disarm/mode/landed change (for an immediate HEARTBEAT)."""
+        return self._autopilot.state_revision
+
+    def pop_status_texts(self) -> list[tuple[int, str]]:
+        """(MAV_SEVERITY, text) since the last call."""
+        return self._autopilot.pop_status_texts()
+
+    def telemetry(self) -> Telemetry:
+        """A snapshot of the vehicle's state (estimate, truth, setpoints, motors, battery)."""
+        ap, nav, phys, cfg = self._autopilot, self._nav, self._physics, self.config
+        pos = nav.position_ned_m
+        lat = cfg.home_lat_deg + math.degrees(pos[0] / EARTH_RADIUS_M)
+        lon = cfg.home_lon_deg + math.degrees(pos[1] / (EARTH_RADIUS_M * self._cos_home_lat))
+        failed = phys.rotor_failed
+        outputs = tuple(0.0 if failed[i] else c for i, c in enumerate(ap.motor_commands))
+        if ap.failsafe:
+            status = MAV_STATE_CRITICAL
+        elif ap.armed:
+            status = MAV_STATE_ACTIVE
+        else:
+            status = MAV_STATE_STANDBY
+        valid = nav.local_position_valid
+        return Telemetry(
+            time_us=self.time_us, armed=ap.armed, mode=ap.nav_mode, landed_state=ap.landed_state,
+            system_status=status, failsafe=ap.failsafe,
+            position_ned_m=pos, velocity_ned_mps=nav.velocity_ned_mps,
+            acceleration_ned_mps2=nav.acceleration_ned_mps2, attitude_q_wxyz=nav.attitude_q,
+            angular_rate_frd_radps=nav.rate_frd_radps, local_position_valid=valid, global_position_valid=valid,
+            lat_deg=lat, lon_deg=lon, alt_msl_m=cfg.home_alt_m - pos[2], alt_rel_m=-pos[2],
+            home_ned_m=ap.home_ned_m, home_lat_deg=cfg.home_lat_deg, home_lon_deg=cfg.home_lon_deg,
+            home_alt_m=cfg.home_alt_m, motor_outputs=outputs, motor_failed=failed,
+            battery_voltage_v=self._battery.voltage_v, battery_remaining_pct=100.0 * self._battery.remaining,
+            battery_current_a=self._battery.current_a, sensors_healthy=True,
+            true_position_ned_m=phys.position_ned_m, true_velocity_ned_mps=phys.velocity_ned_mps,
+            true_attitude_q_wxyz=phys.attitude_q, attitude_setpoint_q_wxyz=ap.attitude_sp_q,
+            thrust_setpoint=ap.thrust_sp,
+        )
