@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from annpd_cli.flightlog import FLIGHT_CSV_COLUMNS, FlightLog, build_summary, read_flight_csv, tracking_metrics
-from annpd_cli.flightlog.metrics import acceleration_mps2
+from annpd_cli.flightlog.metrics import ABORT_EVENTS, acceleration_mps2
 
 RATE_HZ = 50
 DT_S = 1.0 / RATE_HZ
@@ -226,3 +226,16 @@ def test_acceleration_is_a_boxcar_over_the_window():
     # A step spread over the 0.2 s boxcar: 1 m/s / 0.2 s = 5 m/s^2, for one window after it.
     assert np.nanmax(accel) == pytest.approx(5.0)
     assert np.count_nonzero(accel > 0.0) == 10
+
+
+@pytest.mark.parametrize("token", ABORT_EVENTS)
+def test_abort_event_means_not_completed(tmp_path, token):
+    log = FlightLog.create(tmp_path, "synthetic", "annpd", 1, synthetic_meta(failure=False))
+    event_column = FLIGHT_CSV_COLUMNS.index("event")
+    for values in synthetic_rows(failure=False):
+        if values[1] == 9.0:  # in the land phase, before touchdown
+            values[event_column] = f"{token};other"
+        log.write_row(values)
+    summary = build_summary(log.path)
+    assert summary["landed"] is True and summary["completed"] is False
+    assert {"t_s": 9.0, "event": token} in summary["events"]

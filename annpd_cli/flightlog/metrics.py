@@ -20,8 +20,9 @@ from annpd_cli.flightlog.reader import FlightRows
 MOTOR_FAILURE_EVENT = "motor_failure"
 MOTOR_RESTORE_EVENT = "motor_restore"
 TOUCHDOWN_EVENT = "touchdown"
-# A mission in which either of these happened did not complete under the client's control.
-ABORT_EVENTS = ("interrupted", "failsafe")
+# A mission in which one of these happened did not complete as planned (``geofence``: the flight
+# runner's token for leaving the mission's geofence).
+ABORT_EVENTS = ("interrupted", "failsafe", "geofence")
 
 
 @dataclass(frozen=True, slots=True)

@@ -42,7 +42,7 @@ def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_P
       its planned descent), or a descent faster than ``params.crash_descent_mps`` within
       ``params.crash_window_s`` before touchdown. ``crash_reason`` says which, else None.
     - ``completed``: landed, touchdown in the mission's last phase, a disarmed row at or after
-      touchdown, no ``interrupted`` or ``failsafe`` event, and not crashed.
+      touchdown, no ``interrupted``, ``failsafe`` or ``geofence`` event, and not crashed.
 
     Metrics, over the mission window (t = 0 to touchdown; see ``annpd_cli.flightlog.metrics``):
     ``tracking`` (``tracking_metrics``), ``max_speed_mps`` (horizontal speed of the estimate),
