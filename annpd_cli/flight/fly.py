@@ -100,6 +100,11 @@ def fly(options: FlyOptions, say=print, confirm=None, view=None) -> FlightOutcom
             link = Link(url, packet_hook=log.tlog.write, signing_key=options.signing_key,
                         require_signing=options.require_signing)
             stack.callback(link.close)
+        # Answer every state sample from the very first one: a lockstepping vehicle then advances
+        # only with us, from t = 0, which is what makes flights repeatable to the bit.
+        runner = MissionRunner(link, mission.plan, None, "position" if options.controller == "fcu" else "attitude",
+                               log=log, geofence=mission.geofence, view=view)
+        link.sample_handler = runner.on_sample
         status = link.wait_heartbeat(timeout_s=20.0 if builtin else 10.0)
         if status.autopilot != mavlink.MAV_AUTOPILOT_PX4:
             raise FlightAborted(f"the autopilot on {url} is not PX4 (MAV_AUTOPILOT {status.autopilot}); annpd flies PX4 only")
@@ -107,14 +112,12 @@ def fly(options: FlyOptions, say=print, confirm=None, view=None) -> FlightOutcom
             _preflight_real_vehicle(link, mission, options, say, confirm)
 
         hover_thrust = float(link.read_param("MPC_THR_HOVER"))
-        controller = make_controller(options.controller, hover_thrust=hover_thrust, seed=seed)
-        runner = MissionRunner(link, mission.plan, controller, "position" if options.controller == "fcu" else "attitude",
-                               log=log, geofence=mission.geofence, view=view)
-        link.sample_handler = runner.on_sample
+        runner.controller = make_controller(options.controller, hover_thrust=hover_thrust, seed=seed)
         _expect(link.set_message_interval(mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, mission.rate_hz),
                 "set the LOCAL_POSITION_NED rate")
+        first_sample = runner.state.samples
         needed = math.ceil(PREFLIGHT_STREAM_S * mission.rate_hz)
-        link.wait_until(lambda: runner.state.samples >= needed, 10.0, "state samples from the vehicle")
+        link.wait_until(lambda: runner.state.samples - first_sample >= needed, 10.0, "state samples from the vehicle")
 
         try:
             _expect(link.set_mode("OFFBOARD"), "switch to OFFBOARD")

@@ -43,7 +43,8 @@ class MissionRunner:
     Args:
         link: the link; the runner sends setpoints and event commands on it.
         plan_factory: ``mission.plan``; called with the start position at mission t = 0.
-        controller: an ``annpd_cli.control`` controller (``reset()``, ``update(t_s, ref, est)``).
+        controller: an ``annpd_cli.control`` controller (``reset()``, ``update(t_s, ref, est)``); may be
+            set later, before ``start_mission`` (until then the runner streams idle setpoints).
         setpoint_kind: "attitude" or "position": what the controller sends, and so what the idle
             setpoints before the mission and after touchdown are.
         log: a ``FlightLog`` (``write_row(values)``) or ``None``.

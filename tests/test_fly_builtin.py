@@ -1,0 +1,51 @@
+"""``annpd fly`` on the built-in vehicle: the whole paper scenario, each controller, lockstep.
+
+Each flight is a real ``annpd fly`` process that starts its own ``python -m sim`` and talks to it
+over MAVLink on UDP loopback, inside a private network namespace where the test has one.
+"""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from support_cli import annpd
+
+
+def _summary(done) -> dict:
+    assert done.returncode == 0, f"exit {done.returncode}: {done.stderr[-2000:]}"
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def _log_dir(root: Path) -> Path:
+    (log_dir,) = [p for p in root.iterdir() if (p / "flight.csv").is_file()]
+    return log_dir
+
+
+@pytest.mark.parametrize("controller", ["annpd", "pid", "fcu"])
+def test_paper_mission_completes_survives_the_failure_and_lands_at_the_site(tmp_path, controller):
+    done = annpd("fly", "missions/paper.toml", "--controller", controller, "--speed", "max", "--quiet", "--json",
+                 "--log-dir", tmp_path)
+    summary = _summary(done)
+    print(f"{controller}: mean error {summary['tracking']['mean_error_m']:.3f} m, max speed "
+          f"{summary['max_speed_mps']:.2f} m/s, landing error {summary['landing']['error_m']:.3f} m, "
+          f"altitude drop after failure {summary['failure']['altitude_drop_m']:.3f} m")
+    assert summary["controller"] == controller
+    assert summary["completed"] and summary["landed"] and not summary["crashed"]
+    assert summary["failure"] is not None and summary["failure"]["motor"] == 1
+    assert summary["landing"]["error_m"] < 1.0
+    log_dir = _log_dir(tmp_path)
+    for name in ("flight.csv", "telemetry.tlog", "summary.json", "meta.json"):
+        assert (log_dir / name).stat().st_size > 0, name
+    assert "motor_failure:1" in (log_dir / "flight.csv").read_text()
+
+
+def test_lockstep_flights_with_the_same_seed_are_identical(tmp_path):
+    logs = []
+    for run in ("a", "b"):
+        done = annpd("fly", "missions/hover_failure.toml", "--speed", "max", "--quiet", "--seed", "7",
+                     "--log-dir", tmp_path / run)
+        assert done.returncode == 0, done.stderr[-2000:]
+        logs.append((_log_dir(tmp_path / run) / "flight.csv").read_bytes())
+    assert logs[0] == logs[1]
+    assert len(logs[0].splitlines()) > 100
