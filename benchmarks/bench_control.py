@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import timeit
+from dataclasses import replace
 
 from annpd_cli.control import ControllerGains, make_controller
 from annpd_cli.state import Estimate, Reference
@@ -55,8 +56,11 @@ def main() -> None:
     pd_us = time_per_step_us("pid", ControllerGains(integrator="none"), inputs)
     pid_us = time_per_step_us("pid", ControllerGains(), inputs)
     ann_us = time_per_step_us("annpd", ControllerGains(), inputs)
-    logistic = ControllerGains(
-        ann_xy=_with_hidden(ControllerGains().ann_xy), ann_z=_with_hidden(ControllerGains().ann_z)
+    defaults = ControllerGains()
+    logistic = replace(
+        defaults,
+        ann_xy=replace(defaults.ann_xy, hidden="logistic"),
+        ann_z=replace(defaults.ann_z, hidden="logistic"),
     )
     ann_logistic_us = time_per_step_us("annpd", logistic, inputs)
     print(f"PD alone:              {pd_us:7.2f} us/step")
@@ -67,13 +71,6 @@ def main() -> None:
     print(
         f"ANN-PD (logistic):     {ann_logistic_us:7.2f} us/step   ratio to PD {ann_logistic_us / pd_us:4.2f}x"
     )
-
-
-def _with_hidden(params):
-    """The same ANN parameters with the logistic hidden layer."""
-    from dataclasses import replace
-
-    return replace(params, hidden="logistic")
 
 
 if __name__ == "__main__":

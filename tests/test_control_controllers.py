@@ -145,6 +145,8 @@ def test_fault_holds_the_last_safe_output_then_recovers():
             held = ctrl.update(0.02, ref, replace(est, velocity_ned_mps=(0.0, math.inf, 0.0)))
             assert held == replace(good, fault="non-finite estimate.velocity_ned_mps")
             assert ctrl.update(-0.01, ref, est).fault == "time went backwards"
+            good = ctrl.update(-0.01 + 0.02, ref, est)  # dt restarts from the new clock
+            assert good.fault is None
         held = ctrl.update(nan, ref, est)
         assert held == replace(good, fault="non-finite t_s")
         assert ctrl.update(0.04, ref, est).fault is None

@@ -70,7 +70,8 @@ def tail_peak_to_peak(values: list[float], rate_hz: float, seconds: float = 10.0
     return max(tail) - min(tail)
 
 
-def default_ann() -> SlidingModeANN:
+def default_ann(hidden: str = "code") -> SlidingModeANN:
+    """The horizontal network with the default parameters."""
     return SlidingModeANN(
         ANN.n_hidden,
         ANN.alpha0_mps3,
@@ -78,14 +79,16 @@ def default_ann() -> SlidingModeANN:
         seed=0,
         alpha_max=ANN.alpha_max_mps3,
         weight_max=ANN.weight_max_mps2,
+        hidden=hidden,
     )
 
 
 @pytest.mark.parametrize("rate_hz", RATES_HZ)
-def test_ann_pd_removes_the_offset_pd_keeps(rate_hz):
+@pytest.mark.parametrize("hidden", ["code", "logistic"])
+def test_ann_pd_removes_the_offset_pd_keeps(rate_hz, hidden):
     pd_errors, _ = fly(rate_hz, ann=None)
     assert tail_mean_abs(pd_errors, rate_hz) == pytest.approx(PD_OFFSET_M, rel=1e-3)
-    ann_errors, _ = fly(rate_hz, ann=default_ann())
+    ann_errors, _ = fly(rate_hz, ann=default_ann(hidden))
     assert tail_mean_abs(ann_errors, rate_hz) < 1e-3 * PD_OFFSET_M
 
 

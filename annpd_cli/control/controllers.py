@@ -83,9 +83,11 @@ class _AccelerationController(ABC):
     authors' ``safeY6`` does (the autopilot's attitude loop tracks it).
 
     dt_s is the vehicle-clock time since the last valid step (0 on the first step after
-    ``reset``, so nothing is integrated or learnt from it). Faults (non-finite input, time going
-    backwards, a non-finite result from absurd finite inputs) leave dt's origin where it was and
-    return the last safe setpoint with ``fault`` set.
+    ``reset``, so nothing is integrated or learnt from it). Faults return the last safe setpoint
+    with ``fault`` set: a non-finite input, or a non-finite result from absurd finite inputs,
+    leaves dt's origin where it was (the next good sample integrates over the gap); time going
+    backwards (a vehicle clock reset) holds one sample and restarts dt from the new time, so the
+    controller does not stay stuck on the old clock.
     """
 
     __slots__ = ("_gains", "_hover_thrust", "_last_setpoint", "_last_t_s", "_mapper")
@@ -109,6 +111,7 @@ class _AccelerationController(ABC):
             return self._hold(f"non-finite {bad}", reference.yaw_rad)
         dt_s = 0.0 if self._last_t_s is None else t_s - self._last_t_s
         if not (dt_s >= 0.0 and math.isfinite(dt_s)):
+            self._last_t_s = t_s
             return self._hold("time went backwards", reference.yaw_rad)
         pr, vr, ar = (
             reference.position_ned_m,
@@ -124,7 +127,8 @@ class _AccelerationController(ABC):
         ux, uy, uz, u_pd, u_ann, alpha = result
         yaw = reference.yaw_rad
         q, thrust = self._mapper.compute(ar[0] + ux, ar[1] + uy, ar[2] + uz, yaw)
-        if not (math.isfinite(thrust) and all(math.isfinite(c) for c in q)):
+        isf = math.isfinite
+        if not (isf(thrust) and isf(q[0]) and isf(q[1]) and isf(q[2]) and isf(q[3])):
             return self._hold("non-finite attitude", yaw)
         sp = Setpoint(
             kind="attitude",
@@ -172,6 +176,8 @@ class AnnPdController(_AccelerationController):
 
     Three independent networks (x, y, z NED), as the authors' code (their yaw network is
     commented out). ``seed`` fixes the networks' initial weights (one child stream per axis).
+    The networks keep learning while the tilt or thrust limit saturates the output, as the
+    authors' code does; the weight bound (|u_ANN| ≤ what the limits can deliver) caps that windup.
     """
 
     __slots__ = ("_ann", "_pd")
