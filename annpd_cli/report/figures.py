@@ -172,9 +172,31 @@ def _fig6_position(plot: _FigureInput) -> Figure:
 
 
 def _fig7_top_view(plot: _FigureInput) -> Figure:
-    """Fig 7: the path seen from above, east to the right, north up, equal scales."""
-    figure = Figure(figsize=(8.0, 8.0), layout="constrained")
-    ax = figure.subplots()
+    """Fig 7: the path seen from above, east to the right, north up, equal scales.
+
+    When the slow part of the mission (every phase but takeoff and dash) covers under a quarter
+    of the whole path's extent, as the 3 m x 5 m mapping after a 100 m dash does, a second panel
+    zooms onto it, so the mapping, the failure and the landing stay readable.
+    """
+    zoom = _slow_part_box_m(plot.flights[0])
+    figure = Figure(figsize=(14.0, 7.0) if zoom is not None else (8.0, 8.0), layout="constrained")
+    axes = list(figure.subplots(1, 2 if zoom is not None else 1, squeeze=False)[0])
+    figure.suptitle(f"Fig. 7  Top view, mission '{plot.mission_name}'", fontsize=13)
+    for ax in axes:
+        _draw_top_view(ax, plot)
+    axes[0].legend(loc="best", fontsize=8)
+    if zoom is not None:
+        east_min, east_max, north_min, north_max = zoom
+        axes[1].set_aspect("equal", adjustable="box")  # fixed limits: the box, not the data, adapts
+        axes[1].set_xlim(east_min, east_max)
+        axes[1].set_ylim(north_min, north_max)
+        axes[1].set_title("after the dash (zoom)", fontsize=11)
+        axes[0].set_title("whole mission", fontsize=11)
+    return figure
+
+
+def _draw_top_view(ax: Axes, plot: _FigureInput) -> None:
+    """Reference, flown paths, failure points and the landing target on one top-view axes."""
     first = plot.flights[0]
     ax.plot(_window(first, "ref_y_m"), _window(first, "ref_x_m"), label="reference", **REFERENCE_STYLE)
     for flight in plot.flights:
@@ -184,22 +206,41 @@ def _fig7_top_view(plot: _FigureInput) -> Figure:
             index = flight.failure.start_index
             ax.plot(
                 flight.rows["est_y_m"][index], flight.rows["est_x_m"][index], marker="o", color=FAILURE_SHADE,
-                markeredgecolor=color, markersize=8, linestyle="none",
+                markeredgecolor=color, markersize=8, linestyle="none", zorder=6,
             )  # fmt: skip
     if any(flight.failure is not None for flight in plot.flights):
         ax.plot([], [], marker="o", color=FAILURE_SHADE, linestyle="none", label="motor failure")
     target = first.meta.get("landing_target_ne_m")
     if target is not None:
         ax.plot(
-            target[1], target[0], marker="X", color="black", markersize=10, linestyle="none", label="landing target"
-        )
+            target[1], target[0], marker="X", color="black", markersize=10, linestyle="none", label="landing target",
+            zorder=6,
+        )  # fmt: skip
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("east y (m)")
     ax.set_ylabel("north x (m)")
-    ax.set_title(f"Fig. 7  Top view, mission '{plot.mission_name}'", fontsize=13)
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
-    return figure
+
+
+def _slow_part_box_m(flight: LoadedFlight) -> tuple[float, float, float, float] | None:
+    """(east min, east max, north min, max), metres, of the reference outside takeoff and dash
+    phases, padded; None when that part is not much smaller than the whole path."""
+    phase_type = _window(flight, "phase_type")
+    east_m, north_m = _window(flight, "ref_y_m"), _window(flight, "ref_x_m")
+    slow = ~np.isin(phase_type, ("takeoff", "dash"))
+    if not slow.any() or slow.all():
+        return None
+    whole_m = max(np.ptp(east_m), np.ptp(north_m))
+    part_m = max(np.ptp(east_m[slow]), np.ptp(north_m[slow]))
+    if part_m >= 0.25 * whole_m:
+        return None
+    pad_m = max(2.0, 0.2 * part_m)
+    return (
+        float(east_m[slow].min() - pad_m),
+        float(east_m[slow].max() + pad_m),
+        float(north_m[slow].min() - pad_m),
+        float(north_m[slow].max() + pad_m),
+    )
 
 
 def _error_norm_m(flight: LoadedFlight) -> np.ndarray:
