@@ -14,6 +14,7 @@ import math
 import os
 import select
 import socket
+import struct
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -44,6 +45,9 @@ STATUSTEXT_RATE_HZ = 20.0           # PX4's STATUSTEXT stream rate (mavlink_main
 STATUSTEXT_CHUNK_BYTES = 50
 _RECV_BYTES = 2048                  # a UDP datagram of MAVLink frames (PX4 uses 2048 too)
 _NAN = float("nan")
+_V2_HEADER_BYTES = 10
+_ATTITUDE_TARGET_BASE_BYTES = 39    # SET_ATTITUDE_TARGET payload before the thrust_body extension
+_THRUST_BODY = struct.Struct("<3f")
 
 
 @dataclass(frozen=True)
@@ -101,6 +105,16 @@ class Link:
 
 def _degE7(deg: float) -> int:
     return int(round(deg * 1e7))
+
+
+def _thrust_body_z(msg: mavlink.MAVLink_message) -> float:
+    """SET_ATTITUDE_TARGET's extension ``thrust_body[2]``, read from the raw frame: the common
+    dialect of pymavlink 2.4.50 predates the field. MAVLink 2 drops trailing zero bytes, so a
+    missing tail reads 0."""
+    frame = msg.get_msgbuf()
+    payload = bytes(frame[_V2_HEADER_BYTES:_V2_HEADER_BYTES + frame[1]])
+    tail = payload[_ATTITUDE_TARGET_BASE_BYTES:_ATTITUDE_TARGET_BASE_BYTES + 12].ljust(12, b"\0")
+    return _THRUST_BODY.unpack(tail)[2]
 
 
 def _rotate_ned_to_body(q: Sequence[float], v: Sequence[float]) -> tuple[float, float, float]:
@@ -524,9 +538,13 @@ class Endpoint:
     def _on_set_attitude_target(self, link: Link, msg: mavlink.MAVLink_message) -> None:
         if not self._addressed_to_us(msg.target_system, msg.target_component):
             return
+        thrust = msg.thrust
+        if msg.type_mask & px4.ATT_THRUST_BODY_SET:
+            # PX4 then takes thrust_body (FRD, up = -z); fill_thrust() is skipped.
+            thrust = -_thrust_body_z(msg)
         self._vehicle.set_attitude_target(
             msg.type_mask, tuple(msg.q), (msg.body_roll_rate, msg.body_pitch_rate, msg.body_yaw_rate),
-            msg.thrust)
+            thrust)
         self.counters.handled += 1
         if link is self._lockstep_link:
             self._clock.on_setpoint(msg.time_boot_ms, time.monotonic())
