@@ -5,11 +5,13 @@ Each bad mission below marks the line the error must point at with ``# <-`` (in 
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import pytest
+from rich.console import Console
 
-from annpd_cli.mission import Geofence, MissionError, load_mission
+from annpd_cli.mission import Geofence, MissionError, describe, load_mission
 
 MISSIONS_DIR = Path(__file__).resolve().parent.parent / "missions"
 SHIPPED = sorted(MISSIONS_DIR.glob("*.toml"))
@@ -209,3 +211,79 @@ def test_missing_and_undecodable_mission_files(tmp_path):
     (tmp_path / "binary.toml").write_bytes(b"\xff\xfe")
     with pytest.raises(MissionError, match="not UTF-8"):
         load_mission(tmp_path / "binary.toml")
+
+
+def test_phase_written_as_a_plain_table(tmp_path):
+    error = _load_error(tmp_path, '[phase]  # <-\ntype = "takeoff"\n')
+    assert (error.line, error.field) == (1, "phase")
+    assert "expected [[phase]] tables" in error.message
+
+
+ISSUE_SCHEMA_EXAMPLE = """\
+name = "paper"
+[settings]
+rate_hz = 50
+reference = "paper"
+yaw_deg = 0.0
+[vehicle]
+seed = 1
+mass_kg = 2.206
+wind = { speed_mps = 5.0, from_deg = 270.0, turbulence = "light" }
+[geofence]
+radius_m = 300.0
+max_altitude_m = 40.0
+[[phase]]
+type = "takeoff"
+altitude_m = 3.0
+[[phase]]
+type = "dash"
+to = [100.0, 0.0, 3.0]
+speed_mps = 20.0
+[[phase]]
+type = "mapping"
+origin = [100.0, 0.0, 3.0]
+length_m = 5.0
+width_m = 3.0
+lanes = 2
+heading_deg = 0.0
+speed_mps = 2.0
+[[phase]]
+type = "waypoints"
+points = [[105.0, 3.0, 4.0], [109.0, 0.0, 3.0]]
+speed_mps = 2.0
+[[phase]]
+type = "trajectory"
+file = "figure8.csv"
+absolute = false
+[[phase]]
+type = "hover"
+duration_s = 5.0
+[[phase]]
+type = "land"
+at = [109.0, 0.0]
+descent_mps = 0.5
+[[event]]
+type = "motor_failure"
+motor = 1
+at_s = 21.0
+"""
+
+
+def test_the_issue_schema_example_loads(tmp_path):
+    """The schema of issue 4, verbatim (comments aside): what users' own missions are written to."""
+    (tmp_path / "figure8.csv").write_text((MISSIONS_DIR / "figure8.csv").read_text())
+    (tmp_path / "example.toml").write_text(ISSUE_SCHEMA_EXAMPLE)
+    plan = load_mission(tmp_path / "example.toml").plan((0.0, 0.0, 0.0))
+    assert [phase.type for phase in plan.phases] == [
+        "takeoff", "dash", "mapping", "waypoints", "trajectory", "hover", "land"]
+    assert plan.landing_site_ned_m == (109.0, 0.0, 0.0)
+    assert [(event.motor, event.t_s) for event in plan.events] == [(1, 21.0)]
+
+
+def test_describe_lists_phases_totals_and_events():
+    console = Console(width=120, record=True, file=io.StringIO())
+    console.print(describe(load_mission(MISSIONS_DIR / "paper.toml")))
+    text = console.export_text()
+    for expected in ("takeoff", "dash", "mapping", "land", "total", "29.27", "136.0", "20.0",
+                     "wind 5 m/s from 270°", "t = 21.00 s: motor 1 fails (phase 4)"):
+        assert expected in text

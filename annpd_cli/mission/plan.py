@@ -188,14 +188,9 @@ def build_plan(
     for phase in phases:
         t_start_s, first_piece = builder.t_s, len(builder.pieces)
         t_end_s = builder.add(phase)
-        planned.append(PlannedPhase(
-            type=phase_type(phase),
-            index=phase.index,
-            t_start_s=t_start_s,
-            t_end_s=t_end_s,
-            length_m=builder.length_m(first_piece, t_start_s, t_end_s),
-            peak_speed_mps=builder.peak_speed_mps(first_piece, t_start_s, t_end_s),
-        ))
+        length_m, peak_speed_mps = builder.length_and_peak_speed(first_piece, t_start_s, t_end_s)
+        planned.append(PlannedPhase(type=phase_type(phase), index=phase.index, t_start_s=t_start_s,
+                                    t_end_s=t_end_s, length_m=length_m, peak_speed_mps=peak_speed_mps))
     builder.hold_forever()
     duration_s = planned[-1].t_end_s
     north_m, east_m, _ = builder.position
@@ -411,9 +406,12 @@ class _Builder:
                 vy + tau * (2.0 * ay + 3.0 * tau * jy),
                 vz + tau * (2.0 * az + 3.0 * tau * jz))
 
-    def _speed_samples(self, first_piece: int, t_start_s: float, t_end_s: float):
-        """For each piece from ``first_piece`` on, clipped to [t_start_s, t_end_s]: the sample step
-        and the reference speed at ``_SAMPLES_PER_PIECE + 1`` evenly spaced instants."""
+    def length_and_peak_speed(self, first_piece: int, t_start_s: float, t_end_s: float) -> tuple[float, float]:
+        """Path length (m) and peak speed (m/s) of the reference over [t_start_s, t_end_s], from
+        the pieces since ``first_piece``, each sampled at ``_SAMPLES_PER_PIECE + 1`` instants. The
+        length is by composite Simpson's rule: exact for straight legs, whose speed is at most
+        quadratic in time."""
+        length_m = peak_mps = 0.0
         for index in range(first_piece, len(self.pieces)):
             piece_start_s = self.piece_starts_s[index]
             piece_end_s = self.piece_starts_s[index + 1] if index + 1 < len(self.pieces) else self.t_s
@@ -421,22 +419,12 @@ class _Builder:
             if high_s <= low_s:
                 continue
             step_s = (high_s - low_s) / _SAMPLES_PER_PIECE
-            yield step_s, [math.hypot(*self._velocity(index, low_s - piece_start_s + k * step_s))
-                           for k in range(_SAMPLES_PER_PIECE + 1)]
-
-    def length_m(self, first_piece: int, t_start_s: float, t_end_s: float) -> float:
-        """Path length of the reference over [t_start_s, t_end_s] (composite Simpson's rule; exact
-        for straight legs, whose speed is at most quadratic in time)."""
-        total_m = 0.0
-        for step_s, speeds in self._speed_samples(first_piece, t_start_s, t_end_s):
+            speeds = [math.hypot(*self._velocity(index, low_s - piece_start_s + k * step_s))
+                      for k in range(_SAMPLES_PER_PIECE + 1)]
             odd, even = sum(speeds[1:-1:2]), sum(speeds[2:-1:2])
-            total_m += step_s / 3.0 * (speeds[0] + 4.0 * odd + 2.0 * even + speeds[-1])
-        return total_m
-
-    def peak_speed_mps(self, first_piece: int, t_start_s: float, t_end_s: float) -> float:
-        """The highest sampled reference speed over [t_start_s, t_end_s]."""
-        return max((max(speeds) for _, speeds in self._speed_samples(first_piece, t_start_s, t_end_s)),
-                   default=0.0)
+            length_m += step_s / 3.0 * (speeds[0] + 4.0 * odd + 2.0 * even + speeds[-1])
+            peak_mps = max(peak_mps, max(speeds))
+        return length_m, peak_mps
 
     def _time_at_ground(self, first_piece: int) -> float:
         """Mission time at which the descent starting at ``first_piece`` reaches ground level."""
