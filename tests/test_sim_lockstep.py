@@ -1,8 +1,12 @@
-"""The lockstep contract (docs/contracts.md §3): the pure clock, rule by rule, on made-up wall times."""
+"""The lockstep contract (docs/contracts.md §3): the pure clock rule by rule on made-up wall times,
+then a whole pymavlink flight at ``--speed max``, twice, for speed and bit-identical samples."""
 
 from __future__ import annotations
 
+import time
+
 import pytest
+from support_vehicle import mavlink, mavlink_client, start_vehicle, wait_message
 
 from sim.clock import Clock, ClockConfig, Pacing
 
@@ -117,3 +121,139 @@ def test_real_time_drops_lag_beyond_the_limit():
         clock.on_step()
         taken += 1
     assert taken == 0
+
+
+# ---- the same flow as the MAVSDK test, with plain pymavlink following the lockstep contract --------
+
+SAMPLE_RATE_HZ = 50.0
+PRE_STREAM_S = 1.0        # setpoints before OFFBOARD (contracts §4)
+CLIMB_MARGIN = 0.1        # thrust above hover while climbing
+IDENTITY_Q = [1.0, 0.0, 0.0, 0.0]
+ATTITUDE_ONLY_MASK = 7    # ignore body rates: attitude + thrust, as MAVSDK's set_attitude
+
+
+class LockstepClient:
+    """One control step per new LOCAL_POSITION_NED sample, each setpoint stamped with the sample's
+    ``time_boot_ms``; commands sent between steps, each waiting for its ACK."""
+
+    def __init__(self, conn, sysid: int) -> None:
+        self.conn = conn
+        self.sysid = sysid
+        self.samples: list[tuple] = []
+        self.armed = False
+        self.landed_state = None
+        self.servo1_us = None
+        self.custom_mode = None
+
+    def _track(self, msg) -> None:
+        kind = msg.get_type()
+        if kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
+            self.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            self.custom_mode = msg.custom_mode
+        elif kind == "EXTENDED_SYS_STATE":
+            self.landed_state = msg.landed_state
+        elif kind == "SERVO_OUTPUT_RAW":
+            self.servo1_us = msg.servo1_raw
+
+    def next_sample(self, timeout_s: float = 5.0):
+        """Wait for a LOCAL_POSITION_NED with a new time_boot_ms, tracking state on the way."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            msg = self.conn.recv_match(blocking=True, timeout=0.5)
+            if msg is None:
+                continue
+            self._track(msg)
+            if msg.get_type() == "LOCAL_POSITION_NED" and (
+                    not self.samples or msg.time_boot_ms > self.samples[-1][0]):
+                sample = (msg.time_boot_ms, msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz)
+                self.samples.append(sample)
+                return sample
+        raise AssertionError("no new LOCAL_POSITION_NED sample")
+
+    def command(self, command: int, *params: float) -> int:
+        full = list(params) + [float("nan")] * (7 - len(params))
+        self.conn.mav.command_long_send(self.sysid, 1, command, 0, *full)
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline:
+            msg = self.conn.recv_match(blocking=True, timeout=0.5)
+            if msg is None:
+                continue
+            self._track(msg)
+            if msg.get_type() == "COMMAND_ACK" and msg.command == command:
+                return msg.result
+        raise AssertionError(f"no COMMAND_ACK for {command}")
+
+    def setpoint(self, time_boot_ms: int, thrust: float) -> None:
+        self.conn.mav.set_attitude_target_send(time_boot_ms, self.sysid, 1, ATTITUDE_ONLY_MASK,
+                                               IDENTITY_Q, 0.0, 0.0, 0.0, thrust)
+
+
+def fly_lockstep(seed: int) -> tuple[list[tuple], dict]:
+    """Fly the MAVSDK test's flow at --speed max; returns the samples and a report."""
+    report: dict = {}
+    with start_vehicle("--seed", str(seed), speed="max") as vehicle:
+        conn = mavlink_client(vehicle.offboard_port)
+        client = LockstepClient(conn, vehicle.sysid)
+        try:
+            first = client.next_sample(5.0)                 # the t = 0 state the vehicle repeats
+            assert first[0] == 0
+            wall_start_s = time.monotonic()
+            assert client.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+                                  mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / SAMPLE_RATE_HZ) == 0
+            conn.mav.param_request_read_send(vehicle.sysid, 1, b"MPC_THR_HOVER", -1)
+            hover = wait_message(conn, "PARAM_VALUE", 2.0, lambda m: m.param_id == "MPC_THR_HOVER").param_value
+            time_ms = first[0]
+            phase, phase_start_ms = "stream", 0
+            while phase != "done":
+                thrust = 0.0
+                if phase == "stream" and time_ms >= PRE_STREAM_S * 1000:
+                    report["offboard"] = client.command(mavlink.MAV_CMD_DO_SET_MODE, 1, 6, 0)
+                    report["arm"] = client.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+                    phase, phase_start_ms = "climb", time_ms
+                if phase == "climb":
+                    thrust = hover + CLIMB_MARGIN
+                    if client.samples[-1][3] < -2.0:
+                        phase, phase_start_ms = "hold", time_ms
+                elif phase == "hold":
+                    thrust = hover
+                    if time_ms - phase_start_ms >= 1000:
+                        report["hold_z_m"] = client.samples[-1][3]
+                        report["inject"] = client.command(mavlink.MAV_CMD_INJECT_FAILURE, 101, 1, 1)
+                        phase, phase_start_ms = "failed", time_ms
+                elif phase == "failed":
+                    thrust = hover
+                    if time_ms - phase_start_ms >= 200:     # two SERVO_OUTPUT_RAW periods
+                        report["servo1_us"] = client.servo1_us
+                        report["land"] = client.command(mavlink.MAV_CMD_NAV_LAND)
+                        phase = "land"
+                elif phase == "land":
+                    if client.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND and not client.armed:
+                        phase = "done"
+                    elif time_ms > 60_000:
+                        raise AssertionError("no landing within 60 s of vehicle time")
+                if phase != "done":
+                    client.setpoint(time_ms, thrust)
+                    time_ms = client.next_sample()[0]
+            wall_s = time.monotonic() - wall_start_s
+            report["realtime_factor"] = (time_ms / 1000.0) / wall_s
+            report["vehicle_s"] = time_ms / 1000.0
+        finally:
+            conn.close()
+    report["returncode"] = vehicle.returncode
+    return client.samples, report
+
+
+def test_pymavlink_lockstep_flight_is_fast_and_deterministic():
+    samples_a, report_a = fly_lockstep(seed=5)
+    samples_b, report_b = fly_lockstep(seed=5)
+    print(f"lockstep flight: {report_a['vehicle_s']:.1f} s of vehicle time at "
+          f"{report_a['realtime_factor']:.1f}x / {report_b['realtime_factor']:.1f}x real time; {report_a}")
+    for report in (report_a, report_b):
+        assert (report["offboard"], report["arm"], report["inject"], report["land"]) == (0, 0, 0, 0)
+        assert report["hold_z_m"] < -2.0
+        assert report["servo1_us"] == 0
+        assert report["returncode"] == 0
+        assert report["realtime_factor"] > 3.0
+    intervals = {b[0] - a[0] for a, b in zip(samples_a[1:], samples_a[2:])}
+    assert intervals == {20}                       # 50 Hz samples after SET_MESSAGE_INTERVAL, none lost
+    assert samples_a == samples_b                  # bit-identical LOCAL_POSITION_NED sequences
