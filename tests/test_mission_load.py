@@ -136,6 +136,9 @@ CASES = {
         HEAD + '[[phase]]\ntype = "mapping"\nlength_m = 5.0\nwidth_m = 3.0\nlanes = 2\nspeed_mps = 2.0\n'
         'altitudes_m = [3.0, 3.0]  # <-\n' + LAND,
         "phase[2].altitudes_m", "expected an array of 3 numbers"),
+    "mapping with one lane": (
+        HEAD + '[[phase]]\ntype = "mapping"\nlength_m = 5.0\nwidth_m = 3.0\nlanes = 1  # <-\nspeed_mps = 2.0\n' + LAND,
+        "phase[2].lanes", "must be >= 2, got 1"),
     "first phase not a takeoff": ('[[phase]]\ntype = "hover"  # <-\nduration_s = 1.0\n' + LAND,
                                   "phase[1].type", "the first phase must be takeoff"),
     "last phase not a land": (HEAD + '[[phase]]\ntype = "hover"  # <-\nduration_s = 1.0\n',
@@ -287,3 +290,12 @@ def test_describe_lists_phases_totals_and_events():
     for expected in ("takeoff", "dash", "mapping", "land", "total", "29.27", "136.0", "20.0",
                      "wind 5 m/s from 270°", "t = 21.00 s: motor 1 fails (phase 4)"):
         assert expected in text
+
+
+def test_a_stem_that_cannot_name_the_log_folder_asks_for_a_name(tmp_path):
+    path = tmp_path / "my mission.toml"
+    path.write_text('[[phase]]\ntype = "takeoff"\naltitude_m = 3.0\n[[phase]]\ntype = "land"\n')
+    with pytest.raises(MissionError) as caught:
+        load_mission(path)
+    assert (caught.value.line, caught.value.field) == (None, "name")
+    assert "set name" in caught.value.message

@@ -158,7 +158,8 @@ def _parse_mission(data: dict[str, Any], source: SourceMap, mission_path: Path) 
     top = _Table(source, data, "", ("name", "settings", "vehicle", "geofence", "phase", "event"))
     name = top.text("name", default=mission_path.stem)
     if not _NAME_PATTERN.fullmatch(name):
-        raise top.error("name", f"{name!r} must be letters, digits, '.', '-' or '_' (it names the log folder)")
+        written = "" if top.has("name") else "the file's stem, so set name = \"...\"; "
+        raise top.error("name", f"{name!r} ({written}it names the log folder) must be letters, digits, '.', '-' or '_'")
 
     settings = top.table("settings", ("rate_hz", "reference", "yaw_deg", "max_accel_mps2", "max_jerk_mps3"))
     rate_hz = settings.number("rate_hz", default=50.0, above=MIN_RATE_HZ, at_most=MAX_RATE_HZ, unit="Hz")
@@ -232,7 +233,7 @@ def _parse_phase(table: _Table, phase_count: int, mission_path: Path) -> Phase:
     if kind == "dash":
         return Dash(index, to_ned_m=table.point("to"), speed_mps=speed())
     if kind == "mapping":
-        lanes = table.integer("lanes", default=2, at_least=2, at_most=1000)
+        lanes = table.integer("lanes", default=2, at_least=2)
         altitudes = table.numbers("altitudes_m", count=2 * lanes - 1, above=0.0, unit="m")
         return Mapping(
             index,
@@ -393,14 +394,16 @@ class _Table:
             return value
         return _checked_number(value, self.path(key), self._source, above, at_least, below, at_most, unit)
 
-    def integer(self, key: str, default: Any = _REQUIRED, *, at_least: int, at_most: int) -> Any:
-        """An int, range-checked; ``default`` when absent (None allowed)."""
+    def integer(self, key: str, default: Any = _REQUIRED, *, at_least: int, at_most: int | None = None) -> Any:
+        """An int, range-checked (``at_most`` None: unbounded); ``default`` when absent (None allowed)."""
         value = self._get(key, default)
         if key not in self._data:
             return value
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(key, f"expected an integer, got {_describe(value)}")
-        if not at_least <= value <= at_most:
+        if at_most is None and value < at_least:
+            raise self.error(key, f"must be >= {at_least}, got {value}")
+        if at_most is not None and not at_least <= value <= at_most:
             raise self.error(key, f"must be between {at_least} and {at_most}, got {value}")
         return value
 

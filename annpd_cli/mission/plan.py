@@ -237,8 +237,7 @@ def _resolve_events(
                 raise source.error(f"event[{event.index}].motor",
                                    f"motor {event.motor} fails at {t_s:.2f} s but has already failed")
             (failed_motors.discard if event.restore else failed_motors.add)(event.motor)
-    resolved = [MotorEvent(motor=event.motor, restore=event.restore, t_s=t_s) for t_s, event in timed]
-    return resolved
+    return [MotorEvent(motor=event.motor, restore=event.restore, t_s=t_s) for t_s, event in timed]
 
 
 class _Builder:
