@@ -41,6 +41,7 @@ def synthetic_rows(
     failure: bool = True,
     dip_m: float = 0.0,
     dip_rows: int = 25,
+    dip_descent_mps: float = 0.0,
     final_descent_mps: float = 0.3,
     touchdown_phase: int = 4,
     ann: bool = True,
@@ -52,7 +53,7 @@ def synthetic_rows(
 
     Known answers by construction:
     - err = ``error_ned_m`` on every row, except that for ``dip_rows`` rows from the failure the
-      vehicle is ``dip_m`` below the reference (err_z = -dip_m);
+      vehicle is ``dip_m`` below the reference (err_z = -dip_m), descending at ``dip_descent_mps``;
     - the north velocity ramps 0 -> 4 m/s at 2 m/s^2 over t = 2..4 s and back to 0 by t = 6 s,
       so max ground speed is 4 m/s and max acceleration 2 m/s^2; the land phase descends at
       ``final_descent_mps``;
@@ -85,6 +86,7 @@ def synthetic_rows(
             failure_row = step
         if failure_row is not None and step - failure_row < dip_rows:
             err[2] = -dip_m
+            vz = dip_descent_mps
         on_ground = t_s < 0.5 or t_s >= TOUCHDOWN_T_S - 1e-9
         if abs(t_s - TOUCHDOWN_T_S) < 1e-9:
             event = "touchdown"
@@ -239,3 +241,14 @@ def test_abort_event_means_not_completed(tmp_path, token):
     summary = build_summary(log.path)
     assert summary["landed"] is True and summary["completed"] is False
     assert {"t_s": 9.0, "event": token} in summary["events"]
+
+
+def test_ground_contact_in_hover(tmp_path):
+    # The reference is 3 m up: a 3 m dip puts the vehicle on the ground at the failure.
+    soft = build_summary(write_synthetic_flight(tmp_path / "soft", dip_m=3.0, dip_descent_mps=1.0))
+    assert soft["ground_contact"] == {"t_s": FAILURE_T_S, "phase": 3, "phase_type": "hover", "descent_mps": 1.0}
+    assert soft["crashed"] is False and soft["completed"] is True
+    hard = build_summary(write_synthetic_flight(tmp_path / "hard", dip_m=3.0, dip_descent_mps=4.0))
+    assert hard["crashed"] is True and hard["completed"] is False
+    assert hard["crash_reason"].startswith("hit the ground in phase 3 (hover) at t = 7.00 s, descending at 4.00 m/s")
+    assert build_summary(write_synthetic_flight(tmp_path / "none"))["ground_contact"] is None

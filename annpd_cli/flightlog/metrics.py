@@ -38,8 +38,13 @@ class MetricsParams:
     failure_window_s: float = 5.0
     # Touchdown counts as a crash when the vehicle descended faster than this (m/s) ...
     crash_descent_mps: float = 2.0
-    # ... at any sample in this many seconds before touchdown.
+    # ... at any sample in this many seconds before touchdown (or before a ground contact).
     crash_window_s: float = 1.0
+    # A ground contact: estimated altitude above home at or below this (m) outside the takeoff and
+    # land phases, ...
+    ground_contact_altitude_m: float = 0.1
+    # ... once the vehicle has been higher than this (m), so a slow lift-off is not a contact.
+    airborne_altitude_m: float = 0.5
 
 
 # The definitions summary.json reports (frozen, so safe as a shared default argument).
@@ -183,3 +188,31 @@ def altitude_drop_m(rows: FlightRows, failure: FailureSegment, mission: np.ndarr
     below_m = rows["est_z_m"][window] - rows["ref_z_m"][window]
     below_m = below_m[np.isfinite(below_m)]
     return float(max(0.0, below_m.max())) if below_m.size else 0.0
+
+
+def descent_before_mps(rows: FlightRows, index: int, window_s: float) -> float | None:
+    """Fastest descent (largest est_vz, NED down, m/s) in the ``window_s`` seconds up to row ``index``."""
+    t_s = rows["t_s"]
+    before = rows["est_vz_mps"][: index + 1][t_s[: index + 1] >= t_s[index] - window_s]
+    before = before[np.isfinite(before)]
+    return float(before.max()) if before.size else None
+
+
+def ground_contact_index(rows: FlightRows, mission: np.ndarray, params: MetricsParams) -> int | None:
+    """The first row at which the vehicle met the ground where it should be flying, or None.
+
+    That is a mission row outside the takeoff and land phases whose estimated altitude is at most
+    ``params.ground_contact_altitude_m`` above home, or whose ``landed_state`` is ``ON_GROUND``,
+    after the vehicle had climbed above ``params.airborne_altitude_m``. (The landed detector
+    alone misses a short contact: it needs the vehicle to stay put.) Home is taken as ground
+    level, as on the built-in vehicle; uneven ground on a real field shifts it.
+    """
+    altitude_m = -rows["est_z_m"]
+    airborne = np.flatnonzero(mission & (altitude_m > params.airborne_altitude_m))
+    if airborne.size == 0:
+        return None
+    flying = mission & ~np.isin(rows["phase_type"], ("takeoff", "land"))
+    flying[: airborne[0]] = False
+    contact = flying & ((altitude_m <= params.ground_contact_altitude_m) | (rows["landed_state"] == "ON_GROUND"))
+    found = np.flatnonzero(contact)
+    return int(found[0]) if found.size else None

@@ -15,8 +15,10 @@ from annpd_cli.flightlog.metrics import (
     MetricsParams,
     acceleration_mps2,
     altitude_drop_m,
+    descent_before_mps,
     events,
     failure_segment,
+    ground_contact_index,
     ground_speed_mps,
     mission_mask,
     touchdown_index,
@@ -38,9 +40,14 @@ def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_P
     Verdicts:
 
     - ``landed``: the log shows touchdown (``metrics.touchdown_index``).
-    - ``crashed``: touchdown in a phase that is not ``land`` (the vehicle met the ground before
-      its planned descent), or a descent faster than ``params.crash_descent_mps`` within
-      ``params.crash_window_s`` before touchdown. ``crash_reason`` says which, else None.
+    - ``ground_contact``: the first time the vehicle met the ground outside the takeoff and land
+      phases (``metrics.ground_contact_index``): ``{"t_s", "phase", "phase_type", "descent_mps"}``
+      with the fastest descent in ``params.crash_window_s`` before it; None when it never did.
+    - ``crashed``: a ground contact or a touchdown after a descent faster than
+      ``params.crash_descent_mps`` within ``params.crash_window_s``, or touchdown in a phase that
+      is not ``land`` (the vehicle settled on the ground before its planned descent).
+      ``crash_reason`` says which, else None. A slower ground contact from which the vehicle
+      climbs back is reported in ``ground_contact`` but is not a crash.
     - ``completed``: landed, touchdown in the mission's last phase, a disarmed row at or after
       touchdown, no ``interrupted``, ``failsafe`` or ``geofence`` event, and not crashed.
 
@@ -65,7 +72,8 @@ def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_P
 
     speed_mps = ground_speed_mps(rows)[mission]
     accel_mps2 = acceleration_mps2(vehicle_time_s(rows), rows.vector("est_v", "_mps"), params.accel_window_s)[mission]
-    crash_reason = _crash_reason(rows, touchdown, params)
+    contact = ground_contact_index(rows, mission, params)
+    crash_reason = _crash_reason(rows, touchdown, contact, params)
     all_events = events(rows)
     n_phases = len(meta["phases"])
     completed = (
@@ -84,6 +92,7 @@ def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_P
         "landed": touchdown is not None,
         "crashed": crash_reason is not None,
         "crash_reason": crash_reason,
+        "ground_contact": _ground_contact(rows, contact, params),
         "duration_s": float(rows["t_s"][mission_rows[-1]]) if mission_rows.size else 0.0,
         "tracking": tracking_metrics(err_m[mission]),
         "max_speed_mps": _max_or_none(speed_mps),
@@ -99,19 +108,37 @@ def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_P
     }
 
 
-def _crash_reason(rows: FlightRows, touchdown: int | None, params: MetricsParams) -> str | None:
-    """Why the touchdown counts as a crash (see ``build_summary``), or None."""
+def _crash_reason(rows: FlightRows, touchdown: int | None, contact: int | None, params: MetricsParams) -> str | None:
+    """Why the flight counts as crashed (see ``build_summary``), or None."""
+    limit = f"(limit {params.crash_descent_mps} m/s)"
+    if contact is not None:
+        descent_mps = descent_before_mps(rows, contact, params.crash_window_s)
+        if descent_mps is not None and descent_mps > params.crash_descent_mps:
+            return (
+                f"hit the ground in phase {int(rows['phase'][contact])} ({rows['phase_type'][contact]}) at "
+                f"t = {rows['t_s'][contact]:.2f} s, descending at {descent_mps:.2f} m/s {limit}"
+            )
     if touchdown is None:
         return None
     phase_type = str(rows["phase_type"][touchdown])
     if phase_type != "land":
         return f"touchdown in phase {int(rows['phase'][touchdown])} ({phase_type or 'none'}), not in a land phase"
-    t_s = rows["t_s"]
-    before = (t_s >= t_s[touchdown] - params.crash_window_s) & (np.arange(rows.n_rows) <= touchdown)
-    descent_mps = _max_or_none(rows["est_vz_mps"][before])
+    descent_mps = descent_before_mps(rows, touchdown, params.crash_window_s)
     if descent_mps is not None and descent_mps > params.crash_descent_mps:
-        return f"descending at {descent_mps:.2f} m/s just before touchdown (limit {params.crash_descent_mps} m/s)"
+        return f"descending at {descent_mps:.2f} m/s just before touchdown {limit}"
     return None
+
+
+def _ground_contact(rows: FlightRows, contact: int | None, params: MetricsParams) -> dict | None:
+    """The ``ground_contact`` object of summary.json (``metrics.ground_contact_index``), or None."""
+    if contact is None:
+        return None
+    return {
+        "t_s": float(rows["t_s"][contact]),
+        "phase": int(rows["phase"][contact]),
+        "phase_type": str(rows["phase_type"][contact]),
+        "descent_mps": descent_before_mps(rows, contact, params.crash_window_s),
+    }
 
 
 def _landing(rows: FlightRows, touchdown: int | None, target_ne_m: list | None) -> dict:

@@ -19,6 +19,7 @@ _ROWS: list[tuple[str, Callable[[dict], object]]] = [
     ("completed", lambda s: s["completed"]),
     ("landed", lambda s: s["landed"]),
     ("crashed", lambda s: s["crashed"]),
+    ("ground contact at (s)", lambda s: s["ground_contact"] and s["ground_contact"]["t_s"]),
     ("duration (s)", lambda s: s["duration_s"]),
     ("mean Euclidean error (m)", lambda s: s["tracking"]["mean_error_m"]),
     ("MAE north x (m)", lambda s: s["tracking"]["mae_m"]["x"]),
