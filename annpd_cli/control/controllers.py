@@ -90,10 +90,10 @@ class _AccelerationController(ABC):
     controller does not stay stuck on the old clock.
     """
 
-    __slots__ = ("_gains", "_hover_thrust", "_last_setpoint", "_last_t_s", "_mapper")
+    __slots__ = ("_hover_thrust", "_last_setpoint", "_last_t_s", "_mapper")
 
     def __init__(self, hover_thrust: float, gains: ControllerGains) -> None:
-        self._gains = gains
+        """``hover_thrust``: the vehicle's MPC_THR_HOVER; ``gains.attitude``: the mapping."""
         self._hover_thrust = hover_thrust
         self._mapper = AccelerationToAttitude(hover_thrust, gains.attitude)
         self._last_t_s: float | None = None

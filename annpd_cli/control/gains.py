@@ -27,7 +27,7 @@ become these (reference/algorithm.md §3.1, §2.4):
   α_ct = λ·α_code (then × the u→m/s² factor above) and γ_ct = λ²·γ_code (unit factors cancel in
   γ). This keeps the authors' closed-loop behaviour while making it independent of the sample
   rate; plugging α_code and γ_code in as continuous-time gains limit-cycles (§2.4, §7.1), which
-  ``tests/test_control_ann.py`` checks.
+  ``tests/test_control_oned.py`` checks.
 - The weight bound (eq 21's B_W) is the acceleration the attitude mapping can deliver: g·tan(50°)
   horizontally, g vertically (reference/algorithm.md §7.4); the authors' ±10 units would be
   31-40 m/s², far past what the tilt and thrust limits pass through.
