@@ -252,3 +252,17 @@ def test_ground_contact_in_hover(tmp_path):
     assert hard["crashed"] is True and hard["completed"] is False
     assert hard["crash_reason"].startswith("hit the ground in phase 3 (hover) at t = 7.00 s, descending at 4.00 m/s")
     assert build_summary(write_synthetic_flight(tmp_path / "none"))["ground_contact"] is None
+
+
+def test_touchdown_is_the_ground_contact_in_the_land_phase(tmp_path):
+    # The vehicle reaches the ground at t = 9.5 s; the landed detector reports it at t = 10 s.
+    log = FlightLog.create(tmp_path, "synthetic", "annpd", 1, synthetic_meta(failure=False))
+    t_column, z_column = FLIGHT_CSV_COLUMNS.index("t_s"), FLIGHT_CSV_COLUMNS.index("est_z_m")
+    for values in synthetic_rows(failure=False):
+        if values[t_column] is not None and values[t_column] >= 9.5:
+            values[z_column] = 0.0
+        log.write_row(values)
+    summary = build_summary(log.path)
+    assert summary["duration_s"] == 9.5 and summary["landed"] is True and summary["completed"] is True
+    assert summary["phases"][-1]["t_end_s"] == 9.5
+    assert {"t_s": TOUCHDOWN_T_S, "event": "touchdown"} in summary["events"]

@@ -76,22 +76,37 @@ def events(rows: FlightRows) -> list[tuple[int, str]]:
     return found
 
 
-def touchdown_index(rows: FlightRows) -> int | None:
+def touchdown_index(rows: FlightRows, params: MetricsParams = DEFAULT_METRICS_PARAMS) -> int | None:
     """The row of touchdown, or None when the log shows none.
 
-    Touchdown is the first mission row (t_s >= 0) carrying the ``touchdown`` event; in a log
-    without that event, the first mission row whose ``landed_state`` is ``ON_GROUND`` after a
-    mission row that was ``IN_AIR``.
+    Touchdown is the earlier of the first mission row (t_s >= 0) carrying the ``touchdown``
+    event and the first row of a ``land`` phase at which the vehicle, once airborne (above
+    ``params.airborne_altitude_m``), is down to ``params.ground_contact_altitude_m`` above home.
+    The second is the physical contact: the landed detector behind the event (EXTENDED_SYS_STATE)
+    confirms it only seconds later, while the land reference keeps descending below the ground,
+    and those seconds on the ground are not tracking. In a log with neither, touchdown is the
+    first mission row whose ``landed_state`` is ``ON_GROUND`` after one that was ``IN_AIR``.
     """
     t_s = rows["t_s"]
-    for index, token in events(rows):
-        if token == TOUCHDOWN_EVENT and t_s[index] >= 0.0:
-            return index
+    candidates = [index for index, token in events(rows) if token == TOUCHDOWN_EVENT and t_s[index] >= 0.0][:1]
+    airborne = _first_airborne_index(rows, params)
+    if airborne is not None:
+        at_ground = (rows["phase_type"] == "land") & (-rows["est_z_m"] <= params.ground_contact_altitude_m)
+        at_ground[:airborne] = False
+        candidates += [int(index) for index in np.flatnonzero(at_ground)[:1]]
+    if candidates:
+        return min(candidates)
     in_air = np.flatnonzero((rows["landed_state"] == "IN_AIR") & (t_s >= 0.0))
     if in_air.size == 0:
         return None
     on_ground_after = np.flatnonzero(rows["landed_state"][in_air[0] :] == "ON_GROUND")
     return int(in_air[0] + on_ground_after[0]) if on_ground_after.size else None
+
+
+def _first_airborne_index(rows: FlightRows, params: MetricsParams) -> int | None:
+    """The first mission row above ``params.airborne_altitude_m`` (estimated, above home), or None."""
+    airborne = np.flatnonzero((rows["t_s"] >= 0.0) & (-rows["est_z_m"] > params.airborne_altitude_m))
+    return int(airborne[0]) if airborne.size else None
 
 
 def mission_mask(rows: FlightRows, touchdown: int | None) -> np.ndarray:
@@ -208,11 +223,11 @@ def ground_contact_index(rows: FlightRows, mission: np.ndarray, params: MetricsP
     level, as on the built-in vehicle; uneven ground on a real field shifts it.
     """
     altitude_m = -rows["est_z_m"]
-    airborne = np.flatnonzero(mission & (altitude_m > params.airborne_altitude_m))
-    if airborne.size == 0:
+    airborne = _first_airborne_index(rows, params)
+    if airborne is None:
         return None
     flying = mission & ~np.isin(rows["phase_type"], ("takeoff", "land"))
-    flying[: airborne[0]] = False
+    flying[:airborne] = False
     contact = flying & ((altitude_m <= params.ground_contact_altitude_m) | (rows["landed_state"] == "ON_GROUND"))
     found = np.flatnonzero(contact)
     return int(found[0]) if found.size else None

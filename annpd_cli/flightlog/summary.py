@@ -39,7 +39,9 @@ def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_P
 
     Verdicts:
 
-    - ``landed``: the log shows touchdown (``metrics.touchdown_index``).
+    - ``landed``: the log shows touchdown (``metrics.touchdown_index``: the vehicle at the ground
+      in the land phase, or the ``touchdown`` event, whichever comes first); ``duration_s`` is
+      its mission time.
     - ``ground_contact``: the first time the vehicle met the ground outside the takeoff and land
       phases (``metrics.ground_contact_index``): ``{"t_s", "phase", "phase_type", "descent_mps"}``
       with the fastest descent in ``params.crash_window_s`` before it; None when it never did.
@@ -64,7 +66,7 @@ def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_P
     log_dir = Path(log_dir)
     meta = read_meta(log_dir)
     rows = read_flight_csv(log_dir / FLIGHT_CSV)
-    touchdown = touchdown_index(rows)
+    touchdown = touchdown_index(rows, params)
     mission = mission_mask(rows, touchdown)
     mission_rows = np.flatnonzero(mission)
     err_m = rows.vector("err_")

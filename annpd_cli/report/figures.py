@@ -62,7 +62,7 @@ def write_figures(
     only from flights that logged u_ANN / α (the ANN-PD controller) and skipped when none did.
     ``params.accel_window_s`` sets the acceleration filter of Fig 9, as in summary.json.
     """
-    flights = load_flights(log_dirs)
+    flights = load_flights(log_dirs, params)
     if not flights:
         raise ValueError("write_figures needs at least one log directory")
     out_dir = Path(out_dir)

@@ -7,8 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
-from annpd_cli.flightlog import FlightRows, read_flight_csv, read_meta
-from annpd_cli.flightlog.metrics import FailureSegment, failure_segment, mission_mask, touchdown_index
+from annpd_cli.flightlog import FlightRows, MetricsParams, read_flight_csv, read_meta
+from annpd_cli.flightlog.metrics import (
+    DEFAULT_METRICS_PARAMS,
+    FailureSegment,
+    failure_segment,
+    mission_mask,
+    touchdown_index,
+)
 
 # How the paper names the three controllers (Table 1); unknown names are shown as they are.
 CONTROLLER_NAMES = {"annpd": "ANN-PD", "pid": "PID_pos", "fcu": "PID_FCU"}
@@ -45,13 +51,14 @@ def unique_labels(labels: list[str]) -> list[str]:
     return result
 
 
-def load_flights(log_dirs: list[Path | str]) -> list[LoadedFlight]:
-    """Read every log directory (flight.csv and meta.json), in the given order."""
+def load_flights(log_dirs: list[Path | str], params: MetricsParams = DEFAULT_METRICS_PARAMS) -> list[LoadedFlight]:
+    """Read every log directory (flight.csv and meta.json), in the given order; ``params`` defines
+    touchdown, hence the mission window, as in ``build_summary``."""
     loaded = []
     for log_dir in map(Path, log_dirs):
         meta = read_meta(log_dir)
         rows = read_flight_csv(log_dir)
-        mission = mission_mask(rows, touchdown_index(rows))
+        mission = mission_mask(rows, touchdown_index(rows, params))
         failure = failure_segment(rows, mission) if mission.any() else None
         loaded.append((log_dir, meta, rows, mission, failure, controller_label(meta["controller"], meta["seed"])))
     labels = unique_labels([item[-1] for item in loaded])
