@@ -287,7 +287,7 @@ def test_describe_lists_phases_totals_and_events():
     console = Console(width=120, record=True, file=io.StringIO())
     console.print(describe(load_mission(MISSIONS_DIR / "paper.toml")))
     text = console.export_text()
-    for expected in ("takeoff", "dash", "mapping", "land", "total", "29.27", "136.0", "20.0",
+    for expected in ("takeoff", "dash", "mapping", "land", "total", "34.27", "136.0", "20.0",
                      "wind 5 m/s from 270°", "t = 21.00 s: motor 1 fails (phase 4)"):
         assert expected in text
 

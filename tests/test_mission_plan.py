@@ -43,13 +43,14 @@ def test_paper_mission_durations_and_lengths_by_hand():
         ("hover", 3.0, 5.0, 0.0, 0.0),
         ("dash", 5.0, 10.0, 100.0, 20.0),  # 100 m at 20 m/s
         ("mapping", 10.0, t_mapping_end, mapping_m, 2.0),
-        ("land", t_mapping_end, t_mapping_end + 3.0 / 0.7, 3.0, 0.7),  # already at the site; 3 m down
+        ("hover", t_mapping_end, t_mapping_end + 5.0, 0.0, 0.0),  # over the secure site
+        ("land", t_mapping_end + 5.0, t_mapping_end + 5.0 + 3.0 / 0.7, 3.0, 0.7),  # already there; 3 m down
     ]
     actual = [(p.type, p.t_start_s, p.t_end_s, p.length_m, p.peak_speed_mps) for p in plan.phases]
     assert [a[0] for a in actual] == [e[0] for e in expected]
     for got, want in zip(actual, expected):
         assert got[1:] == pytest.approx(want[1:], abs=1e-9)
-    assert plan.duration_s == pytest.approx(t_mapping_end + 3.0 / 0.7, abs=1e-9)
+    assert plan.duration_s == pytest.approx(t_mapping_end + 5.0 + 3.0 / 0.7, abs=1e-9)
     assert plan.landing_site_ned_m == (109.0, 0.0, 0.0)
 
 
@@ -82,7 +83,7 @@ def test_reference_before_start_and_after_landing():
     assert plan.phase_at(-5.0) == 1
     assert plan.reference(plan.duration_s).position_ned_m[2] == pytest.approx(0.0, abs=1e-9)
     assert plan.reference(plan.duration_s + 60.0).position_ned_m == (109.0, 0.0, LANDING_OVERSHOOT_M)
-    assert plan.phase_at(plan.duration_s + 60.0) == 5
+    assert plan.phase_at(plan.duration_s + 60.0) == 6
     assert plan.phase_at(5.0) == 3  # at a boundary the later phase wins
 
 
