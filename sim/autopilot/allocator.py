@@ -58,6 +58,14 @@ class Allocator:
         tx, ty, tz = torque
         tv, rv, pv, yv = self._thrust, self._roll, self._pitch, self._yaw
         sp = [tv[i] * thrust + rv[i] * tx + pv[i] * ty for i in range(ROTOR_COUNT)]
+        # Fast path: nothing saturated (the common case) needs no desaturation and misses no torque.
+        if min(sp) >= 0.0 and max(sp) <= 1.0:
+            sp = [sp[i] + yv[i] * tz for i in range(ROTOR_COUNT)]
+            if min(sp) >= 0.0 and max(sp) <= 1.0:
+                self.commands = sp
+                self.saturation_positive = self.saturation_negative = (False, False, False)
+                return sp
+            sp = [sp[i] - yv[i] * tz for i in range(ROTOR_COUNT)]
         _desaturate(sp, tv, 1.0, reduce_only=True)
         _desaturate(sp, rv, 1.0, reduce_only=False)
         _desaturate(sp, pv, 1.0, reduce_only=False)
@@ -74,8 +82,7 @@ class Allocator:
         neg = []
         for k, want in enumerate(torque):
             row = self._eff_torque[k]
-            got = sum(row[i] * sp[i] for i in range(ROTOR_COUNT))
-            miss = want - got
+            miss = want - (row[0] * sp[0] + row[1] * sp[1] + row[2] * sp[2] + row[3] * sp[3] + row[4] * sp[4] + row[5] * sp[5])
             pos.append(miss > 1e-3)
             neg.append(miss < -1e-3)
         self.saturation_positive = (pos[0], pos[1], pos[2])

@@ -88,6 +88,9 @@ class AttitudeControl:
         )
 
 
+_INV_400_DEG = 1.0 / math.radians(400.0)
+
+
 @dataclass
 class RateGains:
     """Rate PID gains per axis (normalised torque per rad/s, per rad, per rad/s²) and I limits."""
@@ -129,19 +132,22 @@ class RateControl:
         """Normalised torque setpoint (FRD) for measured rates and angular acceleration."""
         g = self.gains
         integral = self._integral
+        sp = self._rate_sp
         out = [0.0, 0.0, 0.0]
-        for i in range(3):
-            err = self._rate_sp[i] - rate[i]
-            out[i] = g.p[i] * err + integral[i] - g.d[i] * angular_accel[i]
-            if not landed:
-                if self._sat_pos[i] and err > 0.0:
-                    err = 0.0
-                if self._sat_neg[i] and err < 0.0:
-                    err = 0.0
-                # PX4 reduces the I gain for large errors to limit overshoot.
-                i_factor = err / math.radians(400.0)
-                i_factor = max(0.0, 1.0 - i_factor * i_factor)
-                lim = g.integrator_limit[i]
-                integral[i] = min(lim, max(-lim, integral[i] + i_factor * g.i[i] * err * dt_s))
-            out[i] = min(1.0, max(-1.0, out[i]))
+        for i in (0, 1, 2):
+            err = sp[i] - rate[i]
+            u = g.p[i] * err + integral[i] - g.d[i] * angular_accel[i]
+            out[i] = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
+            if landed:
+                continue
+            if (err > 0.0 and self._sat_pos[i]) or (err < 0.0 and self._sat_neg[i]):
+                continue
+            # PX4 reduces the I gain for large errors to limit overshoot.
+            f = err * _INV_400_DEG
+            f = 1.0 - f * f
+            if f <= 0.0:
+                continue
+            lim = g.integrator_limit[i]
+            v = integral[i] + f * g.i[i] * err * dt_s
+            integral[i] = lim if v > lim else (-lim if v < -lim else v)
         return (out[0], out[1], out[2])

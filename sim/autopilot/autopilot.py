@@ -66,6 +66,7 @@ MOTOR_UNIT = 101  # FAILURE_UNIT_SYSTEM_MOTOR
 FAILURE_OK = 0
 FAILURE_OFF = 1
 
+_DGYRO_ALPHA = 0.002 / (0.002 + 1.0 / (2.0 * math.pi * 30.0))  # 30 Hz low-pass at the 500 Hz rate loop
 _TAKEOFF_ACCEPT_M = 0.2  # takeoff is complete within this altitude error
 _RTL_ACCEPT_M = 1.0  # RTL has arrived above home within this horizontal distance
 _CLIMB_INTENT_M = 0.2  # a position setpoint this far above the vehicle on the ground means take off
@@ -128,7 +129,7 @@ class Autopilot:
         self._est_acc: Vec3 = (0.0, 0.0, 0.0)
         self._est_q: Quat = (1.0, 0.0, 0.0, 0.0)
         self._est_rate: Vec3 = (0.0, 0.0, 0.0)
-        self._ang_acc: list[float] = [0.0, 0.0, 0.0]
+        self._ang_acc: Vec3 = (0.0, 0.0, 0.0)
         self._prev_rate: Vec3 = (0.0, 0.0, 0.0)
         self.local_position_valid = False
         self.home_ned_m: Vec3 = (0.0, 0.0, 0.0)
@@ -392,20 +393,24 @@ class Autopilot:
         elif self._rate_sp_direct is not None:
             self._rate.set_rate_setpoint(self._rate_sp_direct)
         # Angular acceleration for the rate D term: differenced gyro, 30 Hz low-pass (IMU_DGYRO_CUTOFF).
-        rate = self._est_rate
-        alpha = dt_s / (dt_s + 1.0 / (2.0 * math.pi * 30.0))
-        ang = self._ang_acc
-        prev = self._prev_rate
-        for i in range(3):
-            ang[i] += alpha * ((rate[i] - prev[i]) / dt_s - ang[i])
+        rx, ry, rz = rate = self._est_rate
+        px, py, pz = self._prev_rate
         self._prev_rate = rate
+        a = _DGYRO_ALPHA
+        inv_dt = 1.0 / dt_s
+        ax, ay, az = self._ang_acc
+        ax += a * ((rx - px) * inv_dt - ax)
+        ay += a * ((ry - py) * inv_dt - ay)
+        az += a * ((rz - pz) * inv_dt - az)
+        self._ang_acc = (ax, ay, az)
         if not self.armed:
             self._rate.reset_integral()
             self.motor_commands = [0.0] * 6
             return self.motor_commands
-        self._rate.set_saturation(self._allocator.saturation_positive, self._allocator.saturation_negative)
-        torque = self._rate.update(rate, (ang[0], ang[1], ang[2]), dt_s, self.landed)
-        self.motor_commands = self._allocator.update(self.thrust_sp, torque)
+        alloc = self._allocator
+        self._rate.set_saturation(alloc.saturation_positive, alloc.saturation_negative)
+        torque = self._rate.update(rate, self._ang_acc, dt_s, self.landed_state == LandedState.ON_GROUND)
+        self.motor_commands = alloc.update(self.thrust_sp, torque)
         return self.motor_commands
 
     def _commander_tick(self) -> None:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.environment.noise import NormalStream
+from sim.environment.noise import NormalStream3
 from sim.physics.rotation import Quat, Vec3
 
 
@@ -75,13 +75,14 @@ class NavigationEstimator:
         k_xy = steady_state_gain(period, accel_density, math.hypot(params.gps_xy_sigma_m, params.gps_bias_sigma_m), params.gps_vel_sigma_mps)
         k_z = steady_state_gain(period, accel_density, math.hypot(params.gps_z_sigma_m, params.gps_bias_sigma_m), params.gps_vel_sigma_mps)
         self._gains = tuple(tuple(float(v) for v in k.ravel()) for k in (k_xy, k_xy, k_z))
-        self._accel_noise = [NormalStream(seed, f"imu.accel.{a}") for a in "xyz"]
-        self._gyro_noise = [NormalStream(seed, f"imu.gyro.{a}") for a in "xyz"]
-        self._att_noise = [NormalStream(seed, f"ahrs.attitude.{a}") for a in "xyz"]
-        self._gps_noise = [NormalStream(seed, f"gps.position.{a}") for a in "xyz"]
-        self._gps_vel_noise = [NormalStream(seed, f"gps.velocity.{a}") for a in "xyz"]
-        self._gps_bias_noise = [NormalStream(seed, f"gps.bias.{a}") for a in "xyz"]
+        self._accel_noise = NormalStream3(seed, "imu.accel")
+        self._gyro_noise = NormalStream3(seed, "imu.gyro")
+        self._att_noise = NormalStream3(seed, "ahrs.attitude")
+        self._gps_noise = NormalStream3(seed, "gps.position")
+        self._gps_vel_noise = NormalStream3(seed, "gps.velocity")
+        self._gps_bias_noise = NormalStream3(seed, "gps.bias")
         self._gps_bias = [0.0, 0.0, 0.0]
+        self._accel_lp = step_dt_s / (step_dt_s + 1.0 / (2.0 * math.pi * params.accel_lowpass_hz))
         self._history: deque[tuple[float, float, float, float, float, float]] = deque(maxlen=self._delay_steps + 1)
         self._pending: deque[tuple[int, tuple, tuple]] = deque()
         self._fixes = 0
@@ -111,9 +112,9 @@ class NavigationEstimator:
         p_ = self.params
         dt = self._dt
         # Attitude and rates: truth plus small noise (a small-angle rotation on the body side).
-        an = self._att_noise
         s = 0.5 * p_.attitude_sigma_rad
-        dx, dy, dz = an[0].next() * s, an[1].next() * s, an[2].next() * s
+        nx, ny, nz = self._att_noise.next()
+        dx, dy, dz = nx * s, ny * s, nz * s
         w, x, y, z = attitude_q
         qw = w - x * dx - y * dy - z * dz
         qx = x + w * dx + y * dz - z * dy
@@ -121,17 +122,17 @@ class NavigationEstimator:
         qz = z + w * dz + x * dy - y * dx
         n = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
         self.attitude_q = (qw * n, qx * n, qy * n, qz * n)
-        gn = self._gyro_noise
+        gn = self._gyro_noise.next()
         gs = p_.gyro_sigma_radps
-        self.rate_frd_radps = (rate_frd_radps[0] + gn[0].next() * gs, rate_frd_radps[1] + gn[1].next() * gs,
-                               rate_frd_radps[2] + gn[2].next() * gs)
+        self.rate_frd_radps = (rate_frd_radps[0] + gn[0] * gs, rate_frd_radps[1] + gn[1] * gs,
+                               rate_frd_radps[2] + gn[2] * gs)
         # Prediction with the accelerometer.
         pos, vel, acc_f = self._p, self._v, self._a_filt
-        na = self._accel_noise
+        na = self._accel_noise.next()
         sa = p_.accel_sigma_mps2
-        lp = dt / (dt + 1.0 / (2.0 * math.pi * p_.accel_lowpass_hz))
+        lp = self._accel_lp
         for i in range(3):
-            a = acceleration_ned_mps2[i] + na[i].next() * sa
+            a = acceleration_ned_mps2[i] + na[i] * sa
             pos[i] += vel[i] * dt + 0.5 * a * dt * dt
             vel[i] += a * dt
             acc_f[i] += lp * (a - acc_f[i])
@@ -154,10 +155,11 @@ class NavigationEstimator:
         sig = (p_.gps_xy_sigma_m, p_.gps_xy_sigma_m, p_.gps_z_sigma_m)
         fix_pos = []
         fix_vel = []
+        nb, npos, nvel = self._gps_bias_noise.next(), self._gps_noise.next(), self._gps_vel_noise.next()
         for i in range(3):
-            self._gps_bias[i] = decay * self._gps_bias[i] + drive * self._gps_bias_noise[i].next()
-            fix_pos.append(position_ned_m[i] + self._gps_bias[i] + sig[i] * self._gps_noise[i].next())
-            fix_vel.append(velocity_ned_mps[i] + p_.gps_vel_sigma_mps * self._gps_vel_noise[i].next())
+            self._gps_bias[i] = decay * self._gps_bias[i] + drive * nb[i]
+            fix_pos.append(position_ned_m[i] + self._gps_bias[i] + sig[i] * npos[i])
+            fix_vel.append(velocity_ned_mps[i] + p_.gps_vel_sigma_mps * nvel[i])
         self._pending.append((step + self._delay_steps, tuple(fix_pos), tuple(fix_vel)))
 
     def _fuse(self, fix_pos: tuple, fix_vel: tuple) -> None:

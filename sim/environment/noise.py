@@ -10,6 +10,8 @@ import zlib
 
 import numpy as np
 
+_BLOCK = 4096
+
 
 def noise_generator(seed: int, source: str) -> np.random.Generator:
     """The Generator of noise source ``source`` for configuration seed ``seed``."""
@@ -17,9 +19,7 @@ def noise_generator(seed: int, source: str) -> np.random.Generator:
 
 
 class NormalStream:
-    """Standard normal samples of one named source, drawn in blocks; ``next()`` → float."""
-
-    BLOCK = 4096
+    """Standard normal samples of one named source; ``next()`` → float."""
 
     def __init__(self, seed: int, source: str) -> None:
         self._rng = noise_generator(seed, source)
@@ -29,7 +29,25 @@ class NormalStream:
     def next(self) -> float:
         """One N(0, 1) sample."""
         if self._index >= len(self._block):
-            self._block = self._rng.standard_normal(self.BLOCK).tolist()
+            self._block = self._rng.standard_normal(_BLOCK).tolist()
+            self._index = 0
+        v = self._block[self._index]
+        self._index += 1
+        return v
+
+
+class NormalStream3:
+    """Triples of independent standard normal samples (one per axis) of one named source."""
+
+    def __init__(self, seed: int, source: str) -> None:
+        self._rng = noise_generator(seed, source)
+        self._block: list[tuple[float, float, float]] = []
+        self._index = 0
+
+    def next(self) -> tuple[float, float, float]:
+        """Three N(0, 1) samples."""
+        if self._index >= len(self._block):
+            self._block = [tuple(r) for r in self._rng.standard_normal((_BLOCK, 3)).tolist()]
             self._index = 0
         v = self._block[self._index]
         self._index += 1

@@ -6,9 +6,9 @@ is eq 7 with the Coriolis term absorbed by writing v in the world frame) with eq
 (ṙ uses p·q). Pure, no I/O, no randomness.
 
 Integration: the motor lag is integrated exactly over the step (first order, command held); the
-rigid body uses semi-implicit (symplectic) Euler with an exact quaternion exponential. That is one
-force evaluation per step instead of RK4's four; ``tests/test_sim_physics.py`` checks it against a
-0.1 ms RK4 reference on an aggressive manoeuvre.
+rigid body uses Heun's second-order method (two force evaluations per step where RK4 needs four),
+with a quaternion exponential for the attitude.
+``tests/test_sim_physics.py`` checks this against a 0.1 ms RK4 reference on an aggressive manoeuvre.
 """
 
 from __future__ import annotations
@@ -30,10 +30,16 @@ class Multirotor:
     def __init__(self, params: AirframeParams, mass_kg: float | None = None) -> None:
         self.params = params
         self.mass_kg = params.mass_kg if mass_kg is None else mass_kg
-        self._rotors = params.rotor_table()
+        # Per rotor: x, y (m, FRD), yaw torque sign, index of the upper partner (lower rotors only,
+        # else -1) and the lower-rotor thrust factor.
+        self._rotor_rows = tuple(
+            (r.x_m, r.y_m, r.yaw_torque_sign, -1 if r.upper else r.partner_index, params.lower_rotor_efficiency)
+            for r in params.rotor_table()
+        )
+        self._lag_dt_s = -1.0
+        self._lag_up = self._lag_down = 0.0
         self._kf = params.k_f_n_per_radps2
         self._kt = params.k_tau_nm_per_radps2
-        self._omega_max2 = params.omega_max_radps**2
         self._ixx, self._iyy, self._izz = params.inertia_xx_kgm2, params.inertia_yy_kgm2, params.inertia_zz_kgm2
         self._drag_coef = 0.5 * params.air_density_kgpm3 * params.body_drag_area_m2
         # Position, velocity (NED), attitude (body → NED), body rates (FRD).
@@ -71,23 +77,22 @@ class Multirotor:
     # -- model -------------------------------------------------------------------------------------
     def wrench(self) -> tuple[float, float, float, float, float]:
         """Rotor wrench at the current rotor speeds: (thrust N (up), τx, τy, τz N·m FRD, ΣΩ rad/s)."""
-        kf, kt = self._kf, self._kt
-        eta_low = self.params.lower_rotor_efficiency
+        kt = self._kt
         speed, failed = self.rotor_speed_radps, self._failed
         thrust = tau_x = tau_y = tau_z = omega_sum = 0.0
-        for i, rotor in enumerate(self._rotors):
+        for i, (x_m, y_m, yaw_sign, partner, lower_eta) in enumerate(self._rotor_rows):
             omega = speed[i]
             if omega == 0.0:
                 continue
             w2 = omega * omega
-            f = kf * w2
-            if not rotor.upper and not failed[rotor.partner_index]:
-                f *= eta_low
+            f = self._kf * w2
+            if partner >= 0 and not failed[partner]:
+                f *= lower_eta  # a lower rotor in its live upper rotor's slipstream
             thrust += f
             # Force F_z = -f (up) at (x, y, 0): τ = r × F gives τx = y·F_z, τy = -x·F_z.
-            tau_x -= rotor.y_m * f
-            tau_y += rotor.x_m * f
-            tau_z += rotor.yaw_torque_sign * kt * w2
+            tau_x -= y_m * f
+            tau_y += x_m * f
+            tau_z += yaw_sign * kt * w2
             omega_sum += omega
         return thrust, tau_x, tau_y, tau_z, omega_sum
 
@@ -128,17 +133,18 @@ class Multirotor:
 
     def _update_motors(self, dt_s: float) -> None:
         """Exact first-order lag of each rotor speed towards its commanded speed over dt_s."""
-        params = self.params
-        a_up = 1.0 - math.exp(-dt_s / params.motor_time_constant_up_s)
-        a_down = 1.0 - math.exp(-dt_s / params.motor_time_constant_down_s)
-        omega_max2 = self._omega_max2
-        speed = self.rotor_speed_radps
+        if dt_s != self._lag_dt_s:
+            self._lag_dt_s = dt_s
+            self._lag_up = 1.0 - math.exp(-dt_s / self.params.motor_time_constant_up_s)
+            self._lag_down = 1.0 - math.exp(-dt_s / self.params.motor_time_constant_down_s)
+        a_up, a_down = self._lag_up, self._lag_down
+        omega_max = self.params.omega_max_radps
+        speed, failed, commands = self.rotor_speed_radps, self._failed, self._commands
         for i in range(ROTOR_COUNT):
-            if self._failed[i]:
+            if failed[i]:
                 continue
-            c = self._commands[i]
-            c = 0.0 if c < 0.0 else (1.0 if c > 1.0 else c)
-            target = math.sqrt(c * omega_max2)
+            c = commands[i]
+            target = 0.0 if c <= 0.0 else (omega_max if c >= 1.0 else omega_max * math.sqrt(c))
             current = speed[i]
             speed[i] = current + (target - current) * (a_up if target > current else a_down)
 
@@ -148,20 +154,26 @@ class Multirotor:
         wrench = self.wrench()
         v0 = self.velocity_ned_mps
         q = self.attitude_q
-        acc, ang = self.accelerations(v0, q, self.rate_frd_radps, wrench)
-        # Semi-implicit Euler: velocities first, then positions/attitude with the new velocities.
-        p, qr, r = self.rate_frd_radps
-        p += ang[0] * dt_s
-        qr += ang[1] * dt_s
-        r += ang[2] * dt_s
-        vx = v0[0] + acc[0] * dt_s
-        vy = v0[1] + acc[1] * dt_s
-        vz = v0[2] + acc[2] * dt_s
+        w0 = self.rate_frd_radps
+        # Heun (explicit trapezoid, 2nd order): an Euler predictor, then the mean of the start and
+        # predicted accelerations; the attitude advances by a quaternion exponential of the mean rate.
+        acc0, ang0 = self.accelerations(v0, q, w0, wrench)
+        v_pred = (v0[0] + acc0[0] * dt_s, v0[1] + acc0[1] * dt_s, v0[2] + acc0[2] * dt_s)
+        w_pred = (w0[0] + ang0[0] * dt_s, w0[1] + ang0[1] * dt_s, w0[2] + ang0[2] * dt_s)
+        q_pred = _integrate_attitude(q, w0[0], w0[1], w0[2], dt_s)
+        acc1, ang1 = self.accelerations(v_pred, q_pred, w_pred, wrench)
+        h = 0.5 * dt_s
+        p = w0[0] + (ang0[0] + ang1[0]) * h
+        qr = w0[1] + (ang0[1] + ang1[1]) * h
+        r = w0[2] + (ang0[2] + ang1[2]) * h
+        vx = v0[0] + (acc0[0] + acc1[0]) * h
+        vy = v0[1] + (acc0[1] + acc1[1]) * h
+        vz = v0[2] + (acc0[2] + acc1[2]) * h
         px, py, pz = self.position_ned_m
-        px += vx * dt_s
-        py += vy * dt_s
-        pz += vz * dt_s
-        q = _integrate_attitude(q, p, qr, r, dt_s)
+        px += (v0[0] + vx) * h
+        py += (v0[1] + vy) * h
+        pz += (v0[2] + vz) * h
+        q = _integrate_attitude(q, 0.5 * (w0[0] + p), 0.5 * (w0[1] + qr), 0.5 * (w0[2] + r), dt_s)
 
         # Ground contact at z = 0 (home level, flat). The gear is a unilateral constraint: it
         # stops penetration, and while the vehicle is pressed onto it (rotor lift below weight)
@@ -195,18 +207,6 @@ class Multirotor:
         self.position_ned_m = (px, py, pz)
         self.rate_frd_radps = (p, qr, r)
         self.attitude_q = q
-
-    def specific_force_frd_mps2(self) -> Vec3:
-        """What an ideal accelerometer reads now: R(q)ᵀ·(a - g·e_z), m/s², body FRD."""
-        ax, ay, az = self.acceleration_ned_mps2
-        w, x, y, z = self.attitude_q
-        # Inline R(q)ᵀ·v.
-        vx, vy, vz = ax, ay, az - GRAVITY_MPS2
-        x, y, z = -x, -y, -z
-        tx = 2.0 * (y * vz - z * vy)
-        ty = 2.0 * (z * vx - x * vz)
-        tz = 2.0 * (x * vy - y * vx)
-        return (vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz), vz + w * tz + (x * ty - y * tx))
 
 
 def _integrate_attitude(q: Quat, p: float, qr: float, r: float, dt_s: float) -> Quat:

@@ -1,0 +1,60 @@
+"""Real-time factor of ``Vehicle.step()`` alone (no MAVLink): hover hold and a 20 m/s dash.
+
+Run by hand: ``.venv/bin/python benchmarks/bench_vehicle.py [--seconds 20]``. Prints vehicle
+seconds simulated per wall second (the real-time factor) for each scenario, with noise and
+turbulence on (the default flight) and off.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from sim.autopilot.modes import FlightMode
+from sim.vehicle import Vehicle, VehicleConfig
+
+POSITION_ONLY_MASK = 0b110111111000  # SET_POSITION_TARGET_LOCAL_NED: position only, ignore yaw
+VELOCITY_ONLY_MASK = 0b110111000111
+
+
+def _airborne(noise: bool) -> Vehicle:
+    """A vehicle hovering at 5 m in OFFBOARD position control (setup time is not measured)."""
+    v = Vehicle(VehicleConfig(seed=1, noise=noise, wind_speed_mps=5.0, turbulence="light" if noise else "none"))
+    for _ in range(600):
+        v.step()
+    v.set_position_target_local_ned(POSITION_ONLY_MASK, 1, (0.0, 0.0, -5.0), (0, 0, 0), (0, 0, 0), 0.0, 0.0)
+    assert v.set_mode(FlightMode.OFFBOARD) == 0 and v.arm() == 0
+    for _ in range(5000):
+        v.step()
+    return v
+
+
+def measure(noise: bool, scenario: str, seconds: float) -> float:
+    """Real-time factor over ``seconds`` of vehicle time; setpoints re-sent at 50 Hz as a client would."""
+    v = _airborne(noise)
+    steps = int(seconds / Vehicle.PHYSICS_DT_S)
+    start = time.perf_counter()
+    for k in range(steps):
+        if k % 10 == 0:
+            if scenario == "hover":
+                v.set_position_target_local_ned(POSITION_ONLY_MASK, 1, (0.0, 0.0, -5.0), (0, 0, 0), (0, 0, 0), 0.0, 0.0)
+            else:
+                v.set_position_target_local_ned(VELOCITY_ONLY_MASK, 1, (0, 0, 0), (20.0, 0.0, 0.0), (0, 0, 0), 0.0, 0.0)
+        v.step()
+    wall = time.perf_counter() - start
+    return seconds / wall
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--seconds", type=float, default=20.0, help="vehicle seconds per scenario")
+    args = parser.parse_args()
+    for noise in (True, False):
+        for scenario in ("hover", "dash"):
+            rtf = measure(noise, scenario, args.seconds)
+            print(f"{scenario:5s} noise={'on ' if noise else 'off'}  real-time factor {rtf:6.1f}x"
+                  f"  ({1e6 * Vehicle.PHYSICS_DT_S / rtf:5.1f} µs per 2 ms step)")
+
+
+if __name__ == "__main__":
+    main()
