@@ -4,6 +4,7 @@ timing, the jerk-limited profile, trajectories, events and the landing."""
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 from pathlib import Path
 
 import pytest
@@ -110,7 +111,7 @@ def test_reference_position_is_continuous(name):
     dt_s = 2e-3
     peak_mps = max(phase.peak_speed_mps for phase in plan.phases)
     references = _samples(plan, dt_s)
-    steps = [math.dist(a.position_ned_m, b.position_ned_m) for a, b in zip(references, references[1:])]
+    steps = [math.dist(a.position_ned_m, b.position_ned_m) for a, b in pairwise(references)]
     assert max(steps) <= peak_mps * dt_s * (1 + 1e-6)
 
 
@@ -122,7 +123,7 @@ def test_smooth_reference_velocity_is_continuous_and_consistent(name):
     dt_s = 2e-3
     references = _samples(plan, dt_s)
     # No jumps: a jump of the velocity feed-forward would show as a large step between samples.
-    velocity_steps = [math.dist(a.velocity_ned_mps, b.velocity_ned_mps) for a, b in zip(references, references[1:])]
+    velocity_steps = [math.dist(a.velocity_ned_mps, b.velocity_ned_mps) for a, b in pairwise(references)]
     assert max(velocity_steps) < 0.05
     # The feed-forward is the derivative of the position (central differences).
     for before, here, after in list(zip(references, references[1:], references[2:]))[::50]:
@@ -139,7 +140,7 @@ def test_smooth_legs_respect_the_acceleration_and_jerk_limits():
     accelerations = [math.hypot(*r.acceleration_ned_mps2) for r in references]
     assert max(accelerations) == pytest.approx(limits.accel_mps2, rel=1e-9)  # the 5 m legs reach it
     jerks = [math.dist(a.acceleration_ned_mps2, b.acceleration_ned_mps2) / dt_s
-             for a, b in zip(references, references[1:])]
+             for a, b in pairwise(references)]
     assert max(jerks) <= limits.jerk_mps3 * (1 + 1e-6)
     assert references[-1].velocity_ned_mps == (0.0, 0.0, 0.0)
 

@@ -104,8 +104,8 @@ class Plan:
     never None, since every mission ends in a land phase), ``reference_kind``.
     """
 
-    __slots__ = ("phases", "events", "duration_s", "landing_site_ned_m", "reference_kind",
-                 "_piece_starts_s", "_pieces", "_phase_starts_s", "_feed_forward", "_yaw_rad")
+    __slots__ = ("_feed_forward", "_phase_starts_s", "_piece_starts_s", "_pieces", "_yaw_rad",
+                 "duration_s", "events", "landing_site_ned_m", "phases", "reference_kind")
 
     def __init__(
         self,
@@ -135,8 +135,7 @@ class Plan:
 
         Before 0 it is the start position; after the landing it holds below ground level.
         """
-        if t_s < 0.0:
-            t_s = 0.0
+        t_s = max(t_s, 0.0)
         index = bisect_right(self._piece_starts_s, t_s) - 1
         tau = t_s - self._piece_starts_s[index]
         px, py, pz, vx, vy, vz, ax, ay, az, jx, jy, jz = self._pieces[index]
