@@ -79,6 +79,8 @@ def synthetic_rows(
         vx = float(np.interp(t_s, [2.0, 4.0, 6.0], [0.0, 4.0, 0.0]))
         vz = final_descent_mps if phase == 4 and 8.0 <= t_s <= TOUCHDOWN_T_S + 1e-9 else 0.0
         ref = (min(max(t_s, 0.0), 10.0), 2.0, -3.0 if t_s < 8.0 else -3.0 + 0.3 * (t_s - 8.0))
+        if t_s < 0.0:
+            ref = (0.0, 2.0, 0.0)  # on the ground, waiting for the mission
         err = list(error_ned_m)
         event = ""
         if failure and abs(t_s - FAILURE_T_S) < 1e-9:
@@ -256,11 +258,12 @@ def test_ground_contact_in_hover(tmp_path):
 
 def test_touchdown_is_the_ground_contact_in_the_land_phase(tmp_path):
     # The vehicle reaches the ground at t = 9.5 s; the landed detector reports it at t = 10 s.
+    # The estimate reads 0.3 m on the ground (before take-off too): ground level, not home, counts.
     log = FlightLog.create(tmp_path, "synthetic", "annpd", 1, synthetic_meta(failure=False))
     t_column, z_column = FLIGHT_CSV_COLUMNS.index("t_s"), FLIGHT_CSV_COLUMNS.index("est_z_m")
     for values in synthetic_rows(failure=False):
-        if values[t_column] is not None and values[t_column] >= 9.5:
-            values[z_column] = 0.0
+        if values[t_column] is None or values[t_column] >= 9.5:
+            values[z_column] = -0.3
         log.write_row(values)
     summary = build_summary(log.path)
     assert summary["duration_s"] == 9.5 and summary["landed"] is True and summary["completed"] is True

@@ -40,10 +40,10 @@ class MetricsParams:
     crash_descent_mps: float = 2.0
     # ... at any sample in this many seconds before touchdown (or before a ground contact).
     crash_window_s: float = 1.0
-    # A ground contact: estimated altitude above home at or below this (m) outside the takeoff and
-    # land phases, ...
+    # A ground contact: estimated height above the ground level (``ground_level_m``) at or below
+    # this (m) outside the takeoff and land phases, ...
     ground_contact_altitude_m: float = 0.1
-    # ... once the vehicle has been higher than this (m), so a slow lift-off is not a contact.
+    # ... once the vehicle has been higher than this above it (m), so a slow lift-off is not one.
     airborne_altitude_m: float = 0.5
 
 
@@ -81,7 +81,8 @@ def touchdown_index(rows: FlightRows, params: MetricsParams = DEFAULT_METRICS_PA
 
     Touchdown is the earlier of the first mission row (t_s >= 0) carrying the ``touchdown``
     event and the first row of a ``land`` phase at which the vehicle, once airborne (above
-    ``params.airborne_altitude_m``), is down to ``params.ground_contact_altitude_m`` above home.
+    ``params.airborne_altitude_m``), is down to ``params.ground_contact_altitude_m`` above the
+    ground level (``ground_level_m``).
     The second is the physical contact: the landed detector behind the event (EXTENDED_SYS_STATE)
     confirms it only seconds later, while the land reference keeps descending below the ground,
     and those seconds on the ground are not tracking. In a log with neither, touchdown is the
@@ -91,7 +92,8 @@ def touchdown_index(rows: FlightRows, params: MetricsParams = DEFAULT_METRICS_PA
     candidates = [index for index, token in events(rows) if token == TOUCHDOWN_EVENT and t_s[index] >= 0.0][:1]
     airborne = _first_airborne_index(rows, params)
     if airborne is not None:
-        at_ground = (rows["phase_type"] == "land") & (-rows["est_z_m"] <= params.ground_contact_altitude_m)
+        height_m = height_above_ground_m(rows)
+        at_ground = (rows["phase_type"] == "land") & (height_m <= params.ground_contact_altitude_m)
         at_ground[:airborne] = False
         candidates += [int(index) for index in np.flatnonzero(at_ground)[:1]]
     if candidates:
@@ -103,9 +105,26 @@ def touchdown_index(rows: FlightRows, params: MetricsParams = DEFAULT_METRICS_PA
     return int(in_air[0] + on_ground_after[0]) if on_ground_after.size else None
 
 
+def ground_level_m(rows: FlightRows) -> float:
+    """Estimated altitude (m, up, relative to home) of the ground the vehicle stood on.
+
+    The median estimate over the rows before the mission (the vehicle waits on the ground while
+    setpoints stream), which takes out the estimator's offset at rest (about 6 cm on the built-in
+    vehicle); 0 (home) when the log has no such rows. A landing site higher or lower than the
+    take-off point on a real field shifts it.
+    """
+    before = ~(rows["t_s"] >= 0.0) & np.isfinite(rows["est_z_m"])
+    return float(-np.median(rows["est_z_m"][before])) if before.any() else 0.0
+
+
+def height_above_ground_m(rows: FlightRows) -> np.ndarray:
+    """Estimated height above ``ground_level_m`` per row, metres (up)."""
+    return -rows["est_z_m"] - ground_level_m(rows)
+
+
 def _first_airborne_index(rows: FlightRows, params: MetricsParams) -> int | None:
-    """The first mission row above ``params.airborne_altitude_m`` (estimated, above home), or None."""
-    airborne = np.flatnonzero((rows["t_s"] >= 0.0) & (-rows["est_z_m"] > params.airborne_altitude_m))
+    """The first mission row higher than ``params.airborne_altitude_m`` above the ground, or None."""
+    airborne = np.flatnonzero((rows["t_s"] >= 0.0) & (height_above_ground_m(rows) > params.airborne_altitude_m))
     return int(airborne[0]) if airborne.size else None
 
 
@@ -216,18 +235,17 @@ def descent_before_mps(rows: FlightRows, index: int, window_s: float) -> float |
 def ground_contact_index(rows: FlightRows, mission: np.ndarray, params: MetricsParams) -> int | None:
     """The first row at which the vehicle met the ground where it should be flying, or None.
 
-    That is a mission row outside the takeoff and land phases whose estimated altitude is at most
-    ``params.ground_contact_altitude_m`` above home, or whose ``landed_state`` is ``ON_GROUND``,
-    after the vehicle had climbed above ``params.airborne_altitude_m``. (The landed detector
-    alone misses a short contact: it needs the vehicle to stay put.) Home is taken as ground
-    level, as on the built-in vehicle; uneven ground on a real field shifts it.
+    That is a mission row outside the takeoff and land phases whose estimated height above
+    ``ground_level_m`` is at most ``params.ground_contact_altitude_m``, or whose ``landed_state``
+    is ``ON_GROUND``, after the vehicle had climbed above ``params.airborne_altitude_m``. (The
+    landed detector alone misses a short contact: it needs the vehicle to stay put.)
     """
-    altitude_m = -rows["est_z_m"]
+    height_m = height_above_ground_m(rows)
     airborne = _first_airborne_index(rows, params)
     if airborne is None:
         return None
     flying = mission & ~np.isin(rows["phase_type"], ("takeoff", "land"))
     flying[:airborne] = False
-    contact = flying & ((altitude_m <= params.ground_contact_altitude_m) | (rows["landed_state"] == "ON_GROUND"))
+    contact = flying & ((height_m <= params.ground_contact_altitude_m) | (rows["landed_state"] == "ON_GROUND"))
     found = np.flatnonzero(contact)
     return int(found[0]) if found.size else None
