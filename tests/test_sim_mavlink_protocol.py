@@ -136,8 +136,8 @@ def test_request_message_autopilot_version_and_home(vehicle, conn):
     ack, home = request_message(vehicle, conn, mavlink.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION")
     assert ack.result == mavlink.MAV_RESULT_ACCEPTED
     assert (home.latitude, home.longitude, home.altitude) == (473977420, 85455940, 488000)
-    ack, _ = request_message(vehicle, conn, 9999, "COMMAND_ACK")
-    assert ack is None or ack.result == mavlink.MAV_RESULT_DENIED
+    ack = command_long(conn, vehicle.sysid, mavlink.MAV_CMD_REQUEST_MESSAGE, 9999)
+    assert ack.result == mavlink.MAV_RESULT_DENIED
 
 
 def test_set_message_interval_starts_and_stops_actuator_output_status(vehicle, conn):

@@ -204,17 +204,17 @@ class Endpoint:
         HEARTBEAT at once on a state change, and the vehicle's status texts (20 Hz)."""
         step = self._vehicle.time_us // self._step_us
         revision = self._vehicle.state_revision
-        state_changed = revision != self._state_revision
-        due_links = [link for link in self.links if link.schedule.next_any_due <= step]
-        if not (due_links or state_changed or step >= self._next_statustext_step):
-            return
-        telemetry = self._vehicle.telemetry()
-        if state_changed:
-            self._heartbeat_now(revision, telemetry, step)
+        if revision != self._state_revision:
+            self._heartbeat_now(revision, self._vehicle.telemetry(), step)
         if step >= self._next_statustext_step:
             self._next_statustext_step = step + self._statustext_steps
             self._send_status_texts()
-        for link in due_links:
+        telemetry = None   # built only when a stream is due (most steps send nothing)
+        for link in self.links:
+            if link.schedule.next_any_due > step:
+                continue
+            if telemetry is None:
+                telemetry = self._vehicle.telemetry()
             for msg_id in link.schedule.take_due(step):
                 link.send(self._builders[msg_id](link.mav, telemetry))
                 if msg_id == ids.LOCAL_POSITION_NED and link is self._lockstep_link:

@@ -40,12 +40,13 @@ ONBOARD_RATES_HZ: Mapping[int, float] = {
     SYS_STATUS: 5.0, HOME_POSITION: 0.5, BATTERY_STATUS: 0.5,
 }
 
-#: The SITL ground-station link 18570 -> 14550: PX4's NORMAL-mode rates with the overrides of
-#: ROMFS/px4fmu_common/init.d-posix/px4-rc.mavlink (50 Hz on the position, attitude and
-#: SERVO_OUTPUT_RAW_0 streams).
+#: The SITL ground-station link 18570 -> 14550: PX4's MAVLINK_MODE_NORMAL defaults for these
+#: streams (mavlink_main.cpp). PX4 SITL's px4-rc.mavlink raises five of them to 50 Hz; that would
+#: double the endpoint's cost at ``--speed max`` for a link that usually has no listener, and a
+#: ground station sees the vehicle just as well at these rates.
 GCS_RATES_HZ: Mapping[int, float] = {
-    HEARTBEAT: 1.0, ATTITUDE: 50.0, ATTITUDE_QUATERNION: 50.0, GLOBAL_POSITION_INT: 50.0,
-    LOCAL_POSITION_NED: 50.0, SERVO_OUTPUT_RAW: 50.0, EXTENDED_SYS_STATE: 1.0, SYS_STATUS: 1.0,
+    HEARTBEAT: 1.0, ATTITUDE: 15.0, ATTITUDE_QUATERNION: 10.0, GLOBAL_POSITION_INT: 5.0,
+    LOCAL_POSITION_NED: 1.0, SERVO_OUTPUT_RAW: 1.0, EXTENDED_SYS_STATE: 1.0, SYS_STATUS: 1.0,
     HOME_POSITION: 0.5, BATTERY_STATUS: 0.5,
 }
 

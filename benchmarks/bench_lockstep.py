@@ -1,0 +1,149 @@
+"""Real-time factor of the built-in vehicle in lockstep with a minimal pymavlink client.
+
+Run by hand: ``.venv/bin/python benchmarks/bench_lockstep.py [--hover-s 30] [--rate-hz 50]``.
+
+It measures three things, in vehicle seconds per wall second (and per CPU second of the vehicle's
+process, which is what a busy shared machine does not distort):
+
+1. ``vehicle alone``: ``Vehicle.step()`` in a loop, armed and hovering (no MAVLink at all);
+2. ``vehicle + endpoint``: the same with the endpoint publishing every stream to two links
+   (nobody listening), as ``python -m sim --speed max`` does when it need not wait;
+3. ``lockstep loop``: ``python -m sim --speed max`` in its own process and this client, which
+   answers each LOCAL_POSITION_NED sample (``--rate-hz``) with a SET_ATTITUDE_TARGET at hover
+   thrust, after streaming 1 s, switching to OFFBOARD and arming; once with PX4's streams, once
+   "lean" (the client turns off the streams it does not read).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+
+from support_vehicle import command_long, mavlink, mavlink_client, start_vehicle, wait_message  # noqa: E402
+
+from sim.autopilot.modes import FlightMode  # noqa: E402
+from sim.clock import Clock, ClockConfig  # noqa: E402
+from sim.mavlink import streams  # noqa: E402
+from sim.mavlink.endpoint import Endpoint, LinkConfig  # noqa: E402
+from sim.vehicle import Vehicle, VehicleConfig  # noqa: E402
+
+IDENTITY_Q = [1.0, 0.0, 0.0, 0.0]
+ATTITUDE_ONLY_MASK = 7
+
+
+def hovering_vehicle() -> Vehicle:
+    """A vehicle armed in OFFBOARD at hover thrust (the setpoint is refreshed by the caller)."""
+    vehicle = Vehicle(VehicleConfig(seed=1))
+    hover = vehicle.params.get("MPC_THR_HOVER")
+    for _ in range(500):   # 1 s of proof of life before OFFBOARD
+        vehicle.set_attitude_target(ATTITUDE_ONLY_MASK, IDENTITY_Q, (0.0, 0.0, 0.0), hover)
+        vehicle.step()
+    vehicle.set_mode(FlightMode.OFFBOARD)
+    vehicle.arm()
+    return vehicle
+
+
+def process_cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def bench_in_process(vehicle_s: float, with_endpoint: bool) -> tuple[float, float]:
+    """Real-time factors (per wall second, per CPU second) of stepping, and optionally
+    publishing, ``vehicle_s`` of hover."""
+    vehicle = hovering_vehicle()
+    hover = vehicle.params.get("MPC_THR_HOVER")
+    endpoint = None
+    if with_endpoint:
+        # Ports 0: the OS picks free ones; the remotes are unused ports on loopback (nobody listens).
+        clock = Clock(ClockConfig(speed=None), time.monotonic())
+        endpoint = Endpoint(vehicle, (LinkConfig("offboard", 0, 9, streams.ONBOARD_RATES_HZ),
+                                      LinkConfig("gcs", 0, 9, streams.GCS_RATES_HZ)), clock, 1)
+    steps = int(round(vehicle_s / vehicle.PHYSICS_DT_S))
+    start_s, start_cpu_s = time.perf_counter(), time.process_time()
+    for k in range(steps):
+        if k % 10 == 0:   # a 50 Hz setpoint keeps OFFBOARD alive
+            vehicle.set_attitude_target(ATTITUDE_ONLY_MASK, IDENTITY_Q, (0.0, 0.0, 0.0), hover)
+        vehicle.step()
+        if endpoint is not None:
+            endpoint.publish()
+    wall_s, cpu_s = time.perf_counter() - start_s, time.process_time() - start_cpu_s
+    if endpoint is not None:
+        endpoint.close()
+    return vehicle_s / wall_s, vehicle_s / cpu_s
+
+
+#: What a lean lockstep client turns off (SET_MESSAGE_INTERVAL -1): every offboard stream it does
+#: not read, so neither side packs or parses them.
+LEAN_OFF_IDS = (mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
+                mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, mavlink.MAVLINK_MSG_ID_ODOMETRY,
+                mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW)
+
+
+def bench_lockstep(hover_s: float, rate_hz: float, lean: bool) -> tuple[float, float, int]:
+    """Real-time factors (per wall second, per CPU second of the vehicle process) of ``hover_s``
+    of lockstep hover, and the number of samples answered; ``lean``: the client first turns off
+    the streams of LEAN_OFF_IDS."""
+    with start_vehicle("--seed", "1", speed="max") as vehicle:
+        conn = mavlink_client(vehicle.offboard_port)
+        sysid = vehicle.sysid
+        try:
+            first = wait_message(conn, "LOCAL_POSITION_NED", 5.0)
+            assert first is not None and first.time_boot_ms == 0
+            ack = command_long(conn, sysid, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+                               mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / rate_hz)
+            assert ack is not None and ack.result == 0
+            for msg_id in LEAN_OFF_IDS if lean else ():
+                assert command_long(conn, sysid, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, -1).result == 0
+            conn.mav.param_request_read_send(sysid, 1, b"MPC_THR_HOVER", -1)
+            hover = wait_message(conn, "PARAM_VALUE", 2.0).param_value
+            last_ms, answered, start_s, start_ms = 0, 0, None, None
+            conn.mav.set_attitude_target_send(0, sysid, 1, ATTITUDE_ONLY_MASK, IDENTITY_Q, 0, 0, 0, hover)
+            while True:
+                msg = conn.recv_match(type="LOCAL_POSITION_NED", blocking=True, timeout=2.0)
+                if msg is None:
+                    raise RuntimeError("the vehicle stopped sending samples")
+                if msg.time_boot_ms <= last_ms:
+                    continue   # a repeat of a sample already answered
+                last_ms = msg.time_boot_ms
+                if start_ms is None and last_ms >= 1000:
+                    assert command_long(conn, sysid, mavlink.MAV_CMD_DO_SET_MODE, 1, 6, 0).result == 0
+                    assert command_long(conn, sysid, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == 0
+                    start_s, start_ms = time.perf_counter(), last_ms
+                    start_cpu_s = process_cpu_s(vehicle.process.pid)
+                if start_ms is not None and last_ms - start_ms >= hover_s * 1000:
+                    wall_s = time.perf_counter() - start_s
+                    cpu_s = process_cpu_s(vehicle.process.pid) - start_cpu_s
+                    flown_s = (last_ms - start_ms) / 1000
+                    return flown_s / wall_s, flown_s / cpu_s, answered
+                conn.mav.set_attitude_target_send(last_ms, sysid, 1, ATTITUDE_ONLY_MASK, IDENTITY_Q,
+                                                  0, 0, 0, hover)
+                answered += 1
+        finally:
+            conn.close()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--hover-s", type=float, default=30.0, help="vehicle seconds of hover measured")
+    parser.add_argument("--rate-hz", type=float, default=50.0, help="lockstep sample rate, Hz")
+    args = parser.parse_args()
+    alone, alone_cpu = bench_in_process(args.hover_s, with_endpoint=False)
+    print(f"vehicle alone:        {alone:6.1f}x real time, {alone_cpu:6.1f}x per CPU second")
+    published, published_cpu = bench_in_process(args.hover_s, with_endpoint=True)
+    print(f"vehicle + endpoint:   {published:6.1f}x real time, {published_cpu:6.1f}x per CPU second "
+          f"(endpoint {1e3 / published_cpu - 1e3 / alone_cpu:.1f} CPU ms per vehicle second)")
+    for lean in (False, True):
+        factor, factor_cpu, answered = bench_lockstep(args.hover_s, args.rate_hz, lean)
+        print(f"lockstep loop{' (lean)' if lean else '       '}: {factor:6.1f}x real time, {factor_cpu:6.1f}x "
+              f"per CPU second of the vehicle ({answered} samples answered at {args.rate_hz:g} Hz)")
+
+
+if __name__ == "__main__":
+    main()
