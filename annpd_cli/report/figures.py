@@ -174,11 +174,11 @@ def _fig6_position(plot: _FigureInput) -> Figure:
 def _fig7_top_view(plot: _FigureInput) -> Figure:
     """Fig 7: the path seen from above, east to the right, north up, equal scales.
 
-    When the slow part of the mission (every phase but takeoff and dash) covers under a quarter
-    of the whole path's extent, as the 3 m x 5 m mapping after a 100 m dash does, a second panel
-    zooms onto it, so the mapping, the failure and the landing stay readable.
+    When the part of the mission after its last dash covers under a quarter of the whole path's
+    extent, as the 3 m x 5 m mapping after a 100 m dash does, a second panel zooms onto it, so
+    the mapping, the failure and the landing stay readable.
     """
-    zoom = _slow_part_box_m(plot.flights[0])
+    zoom = _after_dash_box_m(plot.flights[0])
     figure = Figure(figsize=(14.0, 7.0) if zoom is not None else (8.0, 8.0), layout="constrained")
     axes = list(figure.subplots(1, 2 if zoom is not None else 1, squeeze=False)[0])
     figure.suptitle(f"Fig. 7  Top view, mission '{plot.mission_name}'", fontsize=13)
@@ -222,13 +222,13 @@ def _draw_top_view(ax: Axes, plot: _FigureInput) -> None:
     ax.grid(True, alpha=0.3)
 
 
-def _slow_part_box_m(flight: LoadedFlight) -> tuple[float, float, float, float] | None:
-    """(east min, east max, north min, max), metres, of the reference outside takeoff and dash
-    phases, padded; None when that part is not much smaller than the whole path."""
-    phase_type = _window(flight, "phase_type")
+def _after_dash_box_m(flight: LoadedFlight) -> tuple[float, float, float, float] | None:
+    """(east min, east max, north min, max), metres, of the reference after the last dash phase,
+    padded; None without a dash or when that part is not much smaller than the whole path."""
     east_m, north_m = _window(flight, "ref_y_m"), _window(flight, "ref_x_m")
-    slow = ~np.isin(phase_type, ("takeoff", "dash"))
-    if not slow.any() or slow.all():
+    dash = np.flatnonzero(_window(flight, "phase_type") == "dash")
+    slow = np.arange(east_m.size) > (dash[-1] if dash.size else east_m.size)
+    if not slow.any():
         return None
     whole_m = max(np.ptp(east_m), np.ptp(north_m))
     part_m = max(np.ptp(east_m[slow]), np.ptp(north_m[slow]))
