@@ -39,6 +39,20 @@ def _speed(text: str) -> float | None:
     return speed
 
 
+def _instance(text: str) -> int:
+    instance = int(text)
+    if instance < 0:
+        raise argparse.ArgumentTypeError(f"instance must be >= 0: {text!r}")
+    return instance
+
+
+def _mass_kg(text: str) -> float:
+    mass_kg = float(text)
+    if not mass_kg > 0.0:
+        raise argparse.ArgumentTypeError(f"mass must be > 0 kg: {text!r}")
+    return mass_kg
+
+
 def _port(text: str) -> int:
     port = int(text)
     if not 0 <= port <= 65535:
@@ -56,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="vehicle seconds per wall second; 'max' = lockstep with the client "
                              "(contracts §3); default 1")
     parser.add_argument("--seed", type=int, default=1, help="seed of every random process; default 1")
-    parser.add_argument("--instance", type=int, default=0, metavar="N",
+    parser.add_argument("--instance", type=_instance, default=0, metavar="N",
                         help="PX4 SITL instance (-i N): shifts the ports by N, MAV_SYS_ID = N + 1; default 0")
     parser.add_argument("--wind-mps", type=float, default=0.0, metavar="V",
                         help="mean wind speed in m/s; default 0")
@@ -64,7 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="direction the mean wind blows from, degrees clockwise from north; default 0")
     parser.add_argument("--turbulence", choices=("none", "light", "moderate", "severe"), default="none",
                         help="Dryden turbulence intensity (MIL-F-8785C); default none")
-    parser.add_argument("--mass-kg", type=float, default=None, metavar="M",
+    parser.add_argument("--mass-kg", type=_mass_kg, default=None, metavar="M",
                         help="real vehicle mass in kg (parameters keep the nominal 2.206 kg); default nominal")
     parser.add_argument("--offboard-port", type=_port, default=None, metavar="P",
                         help="UDP port the offboard link sends to (the client listens there); "
@@ -80,6 +94,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def link_configs(args: argparse.Namespace) -> tuple[LinkConfig, LinkConfig]:
+    """The offboard and ground-station links of ``args``: PX4 SITL's ports for ``--instance``,
+    each overridden by its port option."""
+    def pick(override: int | None, default: int) -> int:
+        return default if override is None else override
+
+    offboard = LinkConfig(
+        "offboard",
+        pick(args.offboard_local_port, OFFBOARD_LOCAL_PORT_BASE + args.instance),
+        pick(args.offboard_port, min(OFFBOARD_REMOTE_PORT_BASE + args.instance, OFFBOARD_REMOTE_PORT_LAST)),
+        streams.ONBOARD_RATES_HZ)
+    gcs = LinkConfig(
+        "gcs",
+        pick(args.gcs_local_port, GCS_LOCAL_PORT_BASE + args.instance),
+        pick(args.gcs_port, GCS_REMOTE_PORT),
+        streams.GCS_RATES_HZ)
+    return offboard, gcs
+
+
 class _StopFlag:
     """Set by SIGINT/SIGTERM; the loop notices within MAX_WAIT_S."""
 
@@ -93,8 +126,6 @@ class _StopFlag:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the vehicle until SIGINT/SIGTERM; returns the exit status (0)."""
     args = build_parser().parse_args(argv)
-    if args.instance < 0:
-        build_parser().error("--instance must be >= 0")
     stop = _StopFlag()
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
@@ -104,17 +135,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         wind_from_deg=args.wind_from_deg, turbulence=args.turbulence, noise=not args.no_noise))
     sysid = args.instance + 1
     vehicle.params.set("MAV_SYS_ID", sysid)
-    offboard = LinkConfig(
-        "offboard",
-        OFFBOARD_LOCAL_PORT_BASE + args.instance if args.offboard_local_port is None else args.offboard_local_port,
-        min(OFFBOARD_REMOTE_PORT_BASE + args.instance, OFFBOARD_REMOTE_PORT_LAST)
-        if args.offboard_port is None else args.offboard_port,
-        streams.ONBOARD_RATES_HZ)
-    gcs = LinkConfig(
-        "gcs",
-        GCS_LOCAL_PORT_BASE + args.instance if args.gcs_local_port is None else args.gcs_local_port,
-        GCS_REMOTE_PORT if args.gcs_port is None else args.gcs_port,
-        streams.GCS_RATES_HZ)
+    offboard, gcs = link_configs(args)
     clock = Clock(ClockConfig(speed=args.speed, step_s=vehicle.PHYSICS_DT_S), time.monotonic())
     try:
         endpoint = Endpoint(vehicle, (offboard, gcs), clock, sysid)

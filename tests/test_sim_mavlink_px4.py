@@ -9,8 +9,19 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from sim.autopilot.modes import FlightMode
 from sim.mavlink import px4, streams
 from sim.mavlink.streams import StreamSchedule
+
+
+@pytest.mark.parametrize(("mode", "expected"), [
+    (FlightMode.MANUAL, 65536), (FlightMode.ALTCTL, 131072), (FlightMode.POSCTL, 196608),
+    (FlightMode.OFFBOARD, 393216), (FlightMode.STABILIZED, 458752), (FlightMode.AUTO_READY, 17039360),
+    (FlightMode.AUTO_TAKEOFF, 33816576), (FlightMode.AUTO_LOITER, 50593792),
+    (FlightMode.AUTO_MISSION, 67371008), (FlightMode.AUTO_RTL, 84148224), (FlightMode.AUTO_LAND, 100925440),
+])
+def test_heartbeat_custom_mode_matches_px4_table(mode, expected):
+    assert mode.custom_mode == expected   # what the endpoint puts in HEARTBEAT.custom_mode
 
 
 @pytest.mark.parametrize(("main", "armed", "expected"), [
