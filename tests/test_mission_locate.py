@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import tomllib
 
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from annpd_cli.mission.locate import locate_lines
 
 DOCUMENT = '''\
@@ -67,3 +70,65 @@ def test_locator_maps_every_construct_to_its_line():
 def test_locator_handles_crlf_and_empty_documents():
     assert locate_lines("") == {}
     assert locate_lines("a = 1\r\n[t]\r\nb = [\r\n 2,\r\n]\r\n") == {"a": 1, "t": 2, "t.b": 3, "t.b[1]": 4}
+
+
+# -- property: randomly formatted documents ----------------------------------------------------------
+
+_key = st.sampled_from(["a", "speed_mps", "to", "b-2", '"quoted key"', "'lit key'"])
+_scalar = st.sampled_from(['1', '-2.5e3', 'true', '"s # [x]"', "'l ]'", '1979-05-27', 'inf'])
+
+
+@st.composite
+def _documents(draw):
+    """A TOML document of tables, arrays of tables, scalars, inline tables and (multi-line) arrays,
+    with blank lines and comments sprinkled in, and the line on which each field starts."""
+    lines: list[str] = []
+    expected: dict[str, int] = {}
+
+    def emit(text: str) -> int:
+        if draw(st.booleans()):
+            lines.append(draw(st.sampled_from(["", "# comment = [x]", "   "])))
+        lines.append(text)
+        return len(lines)
+
+    def key_values(prefix: str) -> None:
+        for key in draw(st.lists(_key, min_size=1, max_size=3, unique=True)):
+            name = key.strip("\"'")
+            field = f"{prefix}.{name}" if prefix else name
+            form = draw(st.sampled_from(["scalar", "inline", "array", "multiline"]))
+            if form == "scalar":
+                expected[field] = emit(f"{key} = {draw(_scalar)}")
+            elif form == "inline":
+                inner = draw(st.lists(st.sampled_from(["x", "y", "z"]), min_size=1, max_size=3, unique=True))
+                expected[field] = emit(f"{key} = {{ " + ", ".join(f"{k} = {draw(_scalar)}" for k in inner) + " }")
+                for k in inner:
+                    expected[f"{field}.{k}"] = expected[field]
+            elif form == "array":
+                count = draw(st.integers(1, 3))
+                expected[field] = emit(f"{key} = [" + ", ".join("[1, 2]" for _ in range(count)) + "]")
+                for number in range(1, count + 1):
+                    expected[f"{field}[{number}]"] = expected[f"{field}[{number}][2]"] = expected[field]
+            else:
+                expected[field] = emit(f"{key} = [")
+                for number in range(1, draw(st.integers(1, 3)) + 1):
+                    expected[f"{field}[{number}]"] = emit(f"  {draw(_scalar)},  # element")
+                lines.append("]")
+
+    key_values("")
+    for name in draw(st.lists(st.sampled_from(["settings", "vehicle", "geofence"]), max_size=2, unique=True)):
+        expected[name] = emit(f"[{name}]")
+        key_values(name)
+    for name in draw(st.lists(st.sampled_from(["phase", "event"]), max_size=2, unique=True)):
+        for number in range(1, draw(st.integers(1, 3)) + 1):
+            expected[f"{name}[{number}]"] = emit(f"[[{name}]]")
+            key_values(f"{name}[{number}]")
+    return "\n".join(lines) + "\n", expected
+
+
+@settings(max_examples=150, deadline=None)
+@given(_documents())
+def test_locator_finds_every_field_of_random_documents(document):
+    text, expected = document
+    tomllib.loads(text)  # the generator writes valid TOML
+    lines = locate_lines(text)
+    assert {field: lines.get(field) for field in expected} == expected

@@ -278,3 +278,37 @@ def test_events_resolve_from_phases_and_sort(tmp_path):
     hover_failure = load_mission(MISSIONS_DIR / "hover_failure.toml").plan(HOME)
     assert [(e.motor, e.t_s) for e in hover_failure.events] == [(1, 2.0 + 5.0)]
     assert hover_failure.phases[hover_failure.phase_at(7.0) - 1].type == "hover"
+
+
+# -- properties over random waypoint missions -----------------------------------------------------
+
+_coordinate = st.floats(-40.0, 40.0, allow_nan=False)
+_waypoint = st.tuples(_coordinate, _coordinate, st.floats(1.0, 15.0))
+
+
+@settings(max_examples=40, deadline=None)
+@given(kind=st.sampled_from(["paper", "smooth"]), points=st.lists(_waypoint, min_size=1, max_size=4),
+       speed=st.floats(0.2, 1.5), start=st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-0.5, 0.2)))
+def test_random_waypoint_missions_plan_continuously_through_their_points(tmp_path_factory, kind, points, speed,
+                                                                         start):
+    # Speeds up to 1.5 m/s are within every limit (descent included), so every mission is valid.
+    listed = ", ".join(f"[{n!r}, {e!r}, {a!r}]" for n, e, a in points)
+    folder = tmp_path_factory.mktemp("random")
+    mission = _mission(folder, f'[settings]\nreference = "{kind}"\n' + TAKEOFF
+                       + f'[[phase]]\ntype = "waypoints"\npoints = [{listed}]\nspeed_mps = {speed!r}\n' + LAND)
+    plan = mission.plan(start)  # from anywhere near home: never raises
+    waypoints = plan.phases[1]
+    # Paper: constant speed along the legs, so the phase lasts length / speed; smooth: slower.
+    assert waypoints.peak_speed_mps <= speed * (1 + 1e-9)
+    if kind == "paper":
+        assert waypoints.duration_s == pytest.approx(waypoints.length_m / speed)
+    else:
+        assert waypoints.duration_s >= waypoints.length_m / speed * (1 - 1e-9)
+    north, east, altitude = points[-1]
+    assert _close(plan.reference(waypoints.t_end_s).position_ned_m, (north, east, -altitude), 1e-6)
+    dt_s = (plan.duration_s + 1.0) / 3000
+    peak_mps = max(phase.peak_speed_mps for phase in plan.phases)
+    references = [plan.reference(k * dt_s) for k in range(3001)]
+    assert max(math.dist(a.position_ned_m, b.position_ned_m) for a, b in pairwise(references)) \
+        <= peak_mps * dt_s * (1 + 1e-6) + 1e-12
+    assert plan.reference(plan.duration_s).position_ned_m[2] == pytest.approx(0.0, abs=1e-9)
