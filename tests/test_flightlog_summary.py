@@ -46,6 +46,7 @@ def synthetic_rows(
     touchdown_phase: int = 4,
     ann: bool = True,
     end_t_s: float = TOUCHDOWN_T_S + 0.1,
+    dash_extra_m: float = 0.0,
 ) -> list[list]:
     """Rows (in FLIGHT_CSV_COLUMNS order) of a 50 Hz flight from t = -1 s to ``end_t_s``.
 
@@ -56,7 +57,8 @@ def synthetic_rows(
       vehicle is ``dip_m`` below the reference (err_z = -dip_m), descending at ``dip_descent_mps``;
     - the north velocity ramps 0 -> 4 m/s at 2 m/s^2 over t = 2..4 s and back to 0 by t = 6 s,
       so max ground speed is 4 m/s and max acceleration 2 m/s^2; the land phase descends at
-      ``final_descent_mps``;
+      ``final_descent_mps``; the reference runs 1 m/s north, plus ``dash_extra_m`` spread over
+      the dash (positions only: the logged velocities stay as above);
     - the vehicle touches down at t = 10 s in phase ``touchdown_phase``, at the reference
       (10, 2) minus the error, and is disarmed from the next row on.
     """
@@ -78,7 +80,8 @@ def synthetic_rows(
         phase_type = PHASES[phase - 1][0] if phase else "preflight"
         vx = float(np.interp(t_s, [2.0, 4.0, 6.0], [0.0, 4.0, 0.0]))
         vz = final_descent_mps if phase == 4 and 8.0 <= t_s <= TOUCHDOWN_T_S + 1e-9 else 0.0
-        ref = (min(max(t_s, 0.0), 10.0), 2.0, -3.0 if t_s < 8.0 else -3.0 + 0.3 * (t_s - 8.0))
+        north_m = min(max(t_s, 0.0), 10.0) + dash_extra_m * min(max((t_s - 2.0) / 4.0, 0.0), 1.0)
+        ref = (north_m, 2.0, -3.0 if t_s < 8.0 else -3.0 + 0.3 * (t_s - 8.0))
         if t_s < 0.0:
             ref = (0.0, 2.0, 0.0)  # on the ground, waiting for the mission
         err = list(error_ned_m)

@@ -18,11 +18,17 @@ def _assert_pngs(paths, names):
         assert data.startswith(PNG_SIGNATURE) and len(data) > 10_000, path
 
 
+def _png_width_px(path) -> int:
+    return int.from_bytes(path.read_bytes()[16:20], "big")  # the IHDR chunk's width field
+
+
 def test_report_overlays_flights_writes_every_figure_and_a_table(tmp_path):
-    annpd = write_synthetic_flight(tmp_path / "logs", "annpd", 1, dip_m=0.5)
+    # A long dash, so the top view adds its zoom panel on what follows it.
+    annpd = write_synthetic_flight(tmp_path / "logs", "annpd", 1, dip_m=0.5, dash_extra_m=100.0)
     fcu = write_synthetic_flight(tmp_path / "logs", "fcu", 1, ann=False, error_ned_m=(0.0, 2.0, 0.0))
     summaries, table = report([annpd, fcu], tmp_path / "out", dpi=60)
     _assert_pngs(list((tmp_path / "out").iterdir()), FIGURE_FILES.values())
+    assert _png_width_px(tmp_path / "out" / FIGURE_FILES["fig7"]) == 14 * 60  # whole mission + zoom
     assert summaries == [build_summary(annpd), build_summary(fcu)]
     console = Console(record=True, width=160)
     console.print(table)
@@ -37,3 +43,5 @@ def test_flight_without_ann_skips_fig10_and_alpha(tmp_path):
     fcu = write_synthetic_flight(tmp_path, "fcu", 3, ann=False, failure=False)
     written = write_figures([fcu], tmp_path / "figures", dpi=60)
     _assert_pngs(written, [FIGURE_FILES[key] for key in ("fig6", "fig7", "fig8", "fig9")])
+    assert _png_width_px(tmp_path / "figures" / FIGURE_FILES["fig7"]) == 8 * 60  # one top view
+
