@@ -74,20 +74,22 @@ def test_offboard_loss_triggers_the_failsafe_within_timeout():
     v = Vehicle(VehicleConfig(seed=2, noise=False))
     hover = v.params.get("MPC_THR_HOVER")
     level = q_from_euler(0.0, 0.0, 0.0)
+    sent_us = []
 
     def stream(thrust):
-        return lambda veh: veh.set_attitude_target(ATTITUDE_MASK, level, (0, 0, 0), thrust) if veh.time_us % 20000 == 0 else None
+        def send(veh):
+            if veh.time_us % 20000 == 0:  # 50 Hz
+                veh.set_attitude_target(ATTITUDE_MASK, level, (0, 0, 0), thrust)
+                sent_us.append(veh.time_us)
+        return send
 
     run(v, 1.0, stream(0.0))
     assert v.set_mode(FlightMode.OFFBOARD) == CommandResult.ACCEPTED
     assert v.arm() == CommandResult.ACCEPTED
     run(v, 1.5, stream(0.55))
     run(v, 2.0, stream(hover))
-    assert v.telemetry().landed_state == LandedState.IN_AIR
-    last_setpoint_us = v.time_us - 2000  # the stream sent one at most 40 ms ago
-    while v.time_us % 20000:
-        v.step()
-    last_setpoint_us = v.time_us - 20000
+    assert v.telemetry().landed_state == LandedState.IN_AIR and not v.telemetry().failsafe
+    last_setpoint_us = sent_us[-1]
     timeout_s = v.params.get("COM_OF_LOSS_T")
     while not v.telemetry().failsafe:
         v.step()

@@ -1,0 +1,111 @@
+"""The Vehicle facade (sim/vehicle.py): determinism, telemetry, parameters, mode encoding. ~3 s."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from sim.autopilot.modes import CommandResult, FlightMode, LandedState
+from sim.vehicle import Telemetry, Vehicle, VehicleConfig
+
+ATTITUDE_MASK = 7
+
+
+def _scripted_flight(config: VehicleConfig, steps: int = 3000) -> list[Telemetry]:
+    """A fixed command sequence: attitude stream, OFFBOARD, arm, climb, a motor failure, telemetry at 50 Hz."""
+    v = Vehicle(config)
+    hover = v.params.get("MPC_THR_HOVER")
+    out = []
+    for k in range(steps):
+        if k % 10 == 0:
+            thrust = 0.0 if k < 600 else (0.6 if k < 1200 else hover)
+            pitch = 0.05 * math.sin(k * 0.01)
+            v.set_attitude_target(ATTITUDE_MASK, (math.cos(pitch / 2), 0.0, math.sin(pitch / 2), 0.0), (0, 0, 0), thrust)
+            out.append(v.telemetry())
+        if k == 600:
+            assert v.set_mode(FlightMode.OFFBOARD) == CommandResult.ACCEPTED
+            assert v.arm() == CommandResult.ACCEPTED
+        if k == 2000:
+            v.inject_failure(101, 1, 3)
+        v.step()
+    return out
+
+
+def test_same_config_and_commands_give_a_bit_identical_trajectory():
+    config = VehicleConfig(seed=9, wind_speed_mps=4.0, turbulence="light")
+    first = _scripted_flight(config)
+    second = _scripted_flight(config)
+    assert first == second
+    other_seed = _scripted_flight(VehicleConfig(seed=10, wind_speed_mps=4.0, turbulence="light"))
+    assert other_seed[-1].true_position_ned_m != first[-1].true_position_ned_m
+    assert first[-1].motor_failed[2] and first[-1].motor_outputs[2] == 0.0
+
+
+def test_telemetry_at_boot_is_a_disarmed_vehicle_on_the_ground_at_home():
+    config = VehicleConfig(noise=False)
+    v = Vehicle(config)
+    t = v.telemetry()
+    assert t.time_us == 0 and not t.armed and t.mode == FlightMode.POSCTL
+    assert t.landed_state == LandedState.ON_GROUND and t.system_status == 3  # MAV_STATE_STANDBY
+    assert (t.lat_deg, t.lon_deg, t.alt_msl_m, t.alt_rel_m) == (config.home_lat_deg, config.home_lon_deg, 488.0, 0.0)
+    assert t.home_ned_m == (0.0, 0.0, 0.0) and t.local_position_valid and t.sensors_healthy
+    assert t.motor_outputs == (0.0,) * 6 and t.motor_failed == (False,) * 6
+    assert t.battery_remaining_pct == 100.0 and 16.0 < t.battery_voltage_v <= 16.8
+    v.step()
+    assert v.time_us == 2000 == v.telemetry().time_us
+
+
+def test_state_revision_and_status_texts_follow_arming_and_modes():
+    v = Vehicle(VehicleConfig(noise=False))
+    r0 = v.state_revision
+    assert v.set_mode(FlightMode.AUTO_LOITER) == CommandResult.ACCEPTED
+    assert v.state_revision > r0
+    r1 = v.state_revision
+    assert v.arm() == CommandResult.ACCEPTED
+    assert v.state_revision > r1 and v.telemetry().system_status == 4  # MAV_STATE_ACTIVE
+    assert (6, "Armed by external command") in v.pop_status_texts()
+    assert v.pop_status_texts() == []
+
+
+def test_position_target_type_mask_and_frames():
+    v = Vehicle(VehicleConfig(noise=False))
+    assert v.set_position_target_local_ned(0b110111111000, 1, (1, 2, -3), (0, 0, 0), (0, 0, 0), 0, 0)
+    assert not v.set_position_target_local_ned(0b110111111000, 7, (1, 2, -3), (0, 0, 0), (0, 0, 0), 0, 0)
+    assert not v.set_position_target_local_ned(0xFFF, 1, (1, 2, -3), (0, 0, 0), (0, 0, 0), 0, 0)
+    # FORCE_SET with an acceleration is refused, as PX4 ("force not supported").
+    assert not v.set_position_target_local_ned(0b111000111111, 1, (0, 0, 0), (0, 0, 0), (1, 0, 0), 0, 0)
+    assert v.set_position_target_local_ned(0b110000111111, 8, (0, 0, 0), (0, 0, 0), (1, 0, 0), 0, 0)
+
+
+def test_parameters_are_px4_named_typed_and_settable():
+    v = Vehicle(VehicleConfig(noise=False))
+    p = v.params
+    names = p.names()
+    for name in ("MPC_THR_HOVER", "SYS_FAILURE_EN", "COM_OF_LOSS_T", "COM_OBL_RC_ACT", "MPC_XY_VEL_MAX",
+                 "MPC_TILTMAX_AIR", "MAV_TYPE", "MAV_SYS_ID", "CA_FAILURE_MODE", "MIS_TAKEOFF_ALT", "COM_DISARM_LAND"):
+        assert name in names
+    assert names == Vehicle(VehicleConfig()).params.names()  # stable order
+    assert (p.get("SYS_FAILURE_EN"), p.get("COM_OF_LOSS_T"), p.get("COM_OBL_RC_ACT")) == (1, 1.0, 0)
+    assert (p.get("MPC_XY_VEL_MAX"), p.get("MPC_TILTMAX_AIR"), p.get("MAV_TYPE")) == (20.0, 50.0, 13)
+    assert p.get("MPC_THR_HOVER") == pytest.approx(0.387, abs=0.001)
+    assert p.is_int("MAV_TYPE") and not p.is_int("MPC_THR_HOVER")
+    assert p.set("COM_OF_LOSS_T", 0.5) and p.get("COM_OF_LOSS_T") == 0.5
+    assert p.set("COM_OBL_RC_ACT", 4.0) and p.get("COM_OBL_RC_ACT") == 4 and isinstance(p.get("COM_OBL_RC_ACT"), int)
+    assert not p.set("NO_SUCH_PARAM", 1.0)
+    assert not p.set("MPC_Z_P", float("nan"))
+    heavy = Vehicle(VehicleConfig(mass_kg=2.6, noise=False))
+    assert heavy.params.get("MPC_THR_HOVER") == p.get("MPC_THR_HOVER")  # params keep the nominal vehicle
+
+
+def test_flight_mode_custom_mode_encoding_matches_px4():
+    assert FlightMode.OFFBOARD.custom_mode == 393216
+    assert FlightMode.POSCTL.custom_mode == 196608
+    assert FlightMode.AUTO_LOITER.custom_mode == 50593792
+    assert FlightMode.AUTO_TAKEOFF.custom_mode == 33816576
+    assert FlightMode.AUTO_LAND.custom_mode == 100925440
+    assert FlightMode.AUTO_RTL.custom_mode == 84148224
+    assert FlightMode.from_main_sub(4, 0) == FlightMode.AUTO_MISSION
+    assert FlightMode.from_main_sub(6, 3) == FlightMode.OFFBOARD
+    assert FlightMode.from_main_sub(9, 0) is None
+    assert FlightMode.AUTO_LAND.px4_name == "AUTO.LAND"
