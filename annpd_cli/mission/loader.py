@@ -390,7 +390,7 @@ class _Table:
                unit: str = "") -> Any:
         """A finite int or float as float, range-checked; ``default`` when absent (None allowed)."""
         value = self._get(key, default)
-        if value is None or key not in self._data:
+        if key not in self._data:
             return value
         return _checked_number(value, self.path(key), self._source, above, at_least, below, at_most, unit)
 
