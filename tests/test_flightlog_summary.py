@@ -176,7 +176,7 @@ def test_summary_json_written_by_finish_equals_recomputed(tmp_path):
 
 def test_touchdown_before_land_phase_is_a_crash(tmp_path):
     summary = build_summary(write_synthetic_flight(tmp_path, touchdown_phase=3))
-    assert summary["crashed"] is True and "not in a land phase" in summary["crash_reason"]
+    assert summary["crashed"] is True and "phase 3 (hover)" in summary["crash_reason"]
     assert summary["completed"] is False
 
 
@@ -257,6 +257,9 @@ def test_ground_contact_in_hover(tmp_path):
     assert hard["crashed"] is True and hard["completed"] is False
     assert hard["crash_reason"].startswith("hit the ground in phase 3 (hover) at t = 7.00 s, descending at 4.00 m/s")
     assert build_summary(write_synthetic_flight(tmp_path / "none"))["ground_contact"] is None
+    # Down softly at the failure and still there when the land phase begins at t = 8 s.
+    stays = build_summary(write_synthetic_flight(tmp_path / "stays", dip_m=3.0, dip_descent_mps=1.0, dip_rows=60))
+    assert stays["crashed"] is True and stays["crash_reason"].endswith("at t = 7.00 s and did not climb back")
 
 
 def test_touchdown_is_the_ground_contact_in_the_land_phase(tmp_path):

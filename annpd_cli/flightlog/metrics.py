@@ -249,3 +249,14 @@ def ground_contact_index(rows: FlightRows, mission: np.ndarray, params: MetricsP
     contact = flying & ((height_m <= params.ground_contact_altitude_m) | (rows["landed_state"] == "ON_GROUND"))
     found = np.flatnonzero(contact)
     return int(found[0]) if found.size else None
+
+
+def climbs_back_after(rows: FlightRows, contact: int, mission: np.ndarray, params: MetricsParams) -> bool:
+    """Whether the vehicle rose above ``params.airborne_altitude_m`` again after the ground contact
+    at row ``contact``, before a land phase began (mission window rows only)."""
+    after = mission.copy()
+    after[: contact + 1] = False
+    land = np.flatnonzero(after & (rows["phase_type"] == "land"))
+    if land.size:
+        after[land[0] :] = False
+    return bool((height_above_ground_m(rows)[after] > params.airborne_altitude_m).any())

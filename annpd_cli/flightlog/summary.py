@@ -15,6 +15,7 @@ from annpd_cli.flightlog.metrics import (
     MetricsParams,
     acceleration_mps2,
     altitude_drop_m,
+    climbs_back_after,
     descent_before_mps,
     events,
     failure_segment,
@@ -46,10 +47,11 @@ def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_P
       phases (``metrics.ground_contact_index``): ``{"t_s", "phase", "phase_type", "descent_mps"}``
       with the fastest descent in ``params.crash_window_s`` before it; None when it never did.
     - ``crashed``: a ground contact or a touchdown after a descent faster than
-      ``params.crash_descent_mps`` within ``params.crash_window_s``, or touchdown in a phase that
-      is not ``land`` (the vehicle settled on the ground before its planned descent).
-      ``crash_reason`` says which, else None. A slower ground contact from which the vehicle
-      climbs back is reported in ``ground_contact`` but is not a crash.
+      ``params.crash_descent_mps`` within ``params.crash_window_s``; a ground contact after which
+      the vehicle does not climb back above ``params.airborne_altitude_m`` before the land phase;
+      or touchdown in a phase that is not ``land`` (the vehicle settled on the ground before its
+      planned descent). ``crash_reason`` says which, else None. A slower ground contact from
+      which the vehicle climbs back is reported in ``ground_contact`` but is not a crash.
     - ``completed``: landed, touchdown in the mission's last phase, a disarmed row at or after
       touchdown, no ``interrupted``, ``failsafe`` or ``geofence`` event, and not crashed.
 
@@ -75,7 +77,7 @@ def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_P
     speed_mps = ground_speed_mps(rows)[mission]
     accel_mps2 = acceleration_mps2(vehicle_time_s(rows), rows.vector("est_v", "_mps"), params.accel_window_s)[mission]
     contact = ground_contact_index(rows, mission, params)
-    crash_reason = _crash_reason(rows, touchdown, contact, params)
+    crash_reason = _crash_reason(rows, mission, touchdown, contact, params)
     all_events = events(rows)
     n_phases = len(meta["phases"])
     completed = (
@@ -110,16 +112,19 @@ def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_P
     }
 
 
-def _crash_reason(rows: FlightRows, touchdown: int | None, contact: int | None, params: MetricsParams) -> str | None:
+def _crash_reason(
+    rows: FlightRows, mission: np.ndarray, touchdown: int | None, contact: int | None, params: MetricsParams
+) -> str | None:
     """Why the flight counts as crashed (see ``build_summary``), or None."""
     limit = f"(limit {params.crash_descent_mps} m/s)"
     if contact is not None:
+        phase = f"phase {int(rows['phase'][contact])} ({rows['phase_type'][contact]})"
+        where = f"in {phase} at t = {rows['t_s'][contact]:.2f} s"
         descent_mps = descent_before_mps(rows, contact, params.crash_window_s)
         if descent_mps is not None and descent_mps > params.crash_descent_mps:
-            return (
-                f"hit the ground in phase {int(rows['phase'][contact])} ({rows['phase_type'][contact]}) at "
-                f"t = {rows['t_s'][contact]:.2f} s, descending at {descent_mps:.2f} m/s {limit}"
-            )
+            return f"hit the ground {where}, descending at {descent_mps:.2f} m/s {limit}"
+        if not climbs_back_after(rows, contact, mission, params):
+            return f"came down {where} and did not climb back"
     if touchdown is None:
         return None
     phase_type = str(rows["phase_type"][touchdown])
