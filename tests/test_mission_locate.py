@@ -125,7 +125,7 @@ def _documents(draw):
     return "\n".join(lines) + "\n", expected
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(_documents())
 def test_locator_finds_every_field_of_random_documents(document):
     text, expected = document

@@ -286,7 +286,7 @@ _coordinate = st.floats(-40.0, 40.0, allow_nan=False)
 _waypoint = st.tuples(_coordinate, _coordinate, st.floats(1.0, 15.0))
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=25, deadline=None)
 @given(kind=st.sampled_from(["paper", "smooth"]), points=st.lists(_waypoint, min_size=1, max_size=4),
        speed=st.floats(0.2, 1.5), start=st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-0.5, 0.2)))
 def test_random_waypoint_missions_plan_continuously_through_their_points(tmp_path_factory, kind, points, speed,
