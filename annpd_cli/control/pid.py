@@ -33,8 +33,10 @@ class PidAxis:
         """``integral_limit_mps2`` bounds |ki·∫e| (m/s²) for the "clamped" integrator only."""
         if integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
-        if integrator == "clamped" and not (gains.ki_s3 > 0.0 and integral_limit_mps2 > 0.0):
-            raise ValueError("the clamped integrator needs ki_s3 > 0 and integral_limit_mps2 > 0")
+        if integrator == "clamped" and not (
+            gains.ki_s3 > 0.0 and 0.0 < integral_limit_mps2 < math.inf
+        ):
+            raise ValueError("the clamped integrator needs ki_s3 > 0 and a finite limit > 0")
         if integrator != "clamped" and integral_limit_mps2 != math.inf:
             raise ValueError("integral_limit_mps2 applies to the clamped integrator only")
         self._kp = gains.kp_s2
