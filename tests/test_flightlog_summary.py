@@ -207,12 +207,15 @@ def test_truncated_last_line_is_dropped_and_flight_not_completed(tmp_path):
 
 def test_log_killed_before_mission_start(tmp_path):
     log = FlightLog.create(tmp_path, "synthetic", "annpd", 1, synthetic_meta())
-    for values in synthetic_rows()[:10]:
+    rows = synthetic_rows()[:10]
+    rows[-1][FLIGHT_CSV_COLUMNS.index("event")] = "interrupted"  # Ctrl-C before t = 0
+    for values in rows:
         log.write_row(values)
     summary = build_summary(log.path)
     assert summary["tracking"]["mean_error_m"] is None and summary["max_speed_mps"] is None
     assert summary["phases"] == [] and summary["failure"] is None and summary["completed"] is False
-    json.dumps(summary, allow_nan=False)
+    assert summary["events"] == [{"t_s": None, "event": "interrupted"}]
+    log.finish(summary)  # strict JSON: no NaN anywhere
 
 
 def test_tracking_metrics_mixed_axes():

@@ -62,8 +62,9 @@ def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_P
     (the first ``motor_failure`` event: ``altitude_drop_m`` per ``metrics.altitude_drop_m``,
     ``mean_error_after_m`` = mean Euclidean error from the failure to its restore or touchdown;
     None when nothing failed), ``phases`` (the time span and mean Euclidean error of each phase
-    as flown; ``t_end_s`` is when the next phase began). Values that cannot be computed (e.g. a
-    log killed before t = 0) are null.
+    as flown; ``t_end_s`` is when the next phase began), ``events`` (every event token with its
+    mission time, null before t = 0). Values that cannot be computed (e.g. a log killed before
+    t = 0) are null.
     """
     log_dir = Path(log_dir)
     meta = read_meta(log_dir)
@@ -104,7 +105,7 @@ def build_summary(log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_P
         "landing": _landing(rows, touchdown, meta["landing_target_ne_m"]),
         "failure": _failure(rows, failure, mission, err_m, params),
         "phases": _phases(rows, mission_rows, err_m, meta["phases"]),
-        "events": [{"t_s": float(rows["t_s"][index]), "event": token} for index, token in all_events],
+        "events": [{"t_s": _finite_or_none(rows["t_s"][index]), "event": token} for index, token in all_events],
         "rows": rows.n_rows,
         "truncated": rows.truncated,
         "log_dir": str(log_dir),
@@ -198,6 +199,11 @@ def _phases(rows: FlightRows, mission_rows: np.ndarray, err_m: np.ndarray, plann
             }
         )
     return result
+
+
+def _finite_or_none(value: float) -> float | None:
+    """``value`` as a float, or None when it is NaN (an empty field: JSON has no NaN)."""
+    return float(value) if np.isfinite(value) else None
 
 
 def _max_or_none(values: np.ndarray) -> float | None:
