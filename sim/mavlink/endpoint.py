@@ -43,6 +43,7 @@ MOTOR_COUNT = 6
 MOTOR_OUTPUT_FULL_SCALE = 1000.0
 STATUSTEXT_RATE_HZ = 20.0           # PX4's STATUSTEXT stream rate (mavlink_main.cpp)
 STATUSTEXT_CHUNK_BYTES = 50
+MAX_DATAGRAM_BYTES = 1472          # one Ethernet frame of UDP payload, for clients off loopback
 _RECV_BYTES = 2048                  # a UDP datagram of MAVLink frames (PX4 uses 2048 too)
 _NAN = float("nan")
 _V2_HEADER_BYTES = 10
@@ -69,7 +70,7 @@ class Link:
     """A bound UDP socket, the remote it answers, its own MAVLink encoder (sequence numbers and
     parser state are per link) and its stream schedule."""
 
-    __slots__ = ("name", "sock", "remote", "mav", "schedule", "_counters")
+    __slots__ = ("name", "sock", "remote", "mav", "schedule", "_counters", "_queue", "_queued_bytes")
 
     def __init__(self, config: LinkConfig, sysid: int, step_us: int, counters: LinkCounters) -> None:
         self.name = config.name
@@ -81,6 +82,8 @@ class Link:
         self.mav.robust_parsing = True   # bad bytes become BAD_DATA messages, never exceptions
         self.schedule = StreamSchedule(config.rates_hz, step_us)
         self._counters = counters
+        self._queue: list[bytes] = []
+        self._queued_bytes = 0
 
     @property
     def local_port(self) -> int:
@@ -88,15 +91,28 @@ class Link:
         return self.sock.getsockname()[1]
 
     def send(self, msg: mavlink.MAVLink_message) -> None:
-        """Pack ``msg`` once with this link's sequence number and send it in one datagram."""
+        """Pack ``msg`` once with this link's sequence number and queue it for :meth:`flush`."""
         mav = self.mav
         buf = msg.pack(mav)
         mav.seq = (mav.seq + 1) & 0xFF
+        if self._queued_bytes + len(buf) > MAX_DATAGRAM_BYTES:
+            self.flush()
+        self._queue.append(buf)
+        self._queued_bytes += len(buf)
+        self._counters.sent += 1
+
+    def flush(self) -> None:
+        """Send the queued messages in one datagram: what is due at one vehicle instant travels
+        together, which costs one system call and one wake-up of the client instead of many (a
+        datagram of several whole frames is plain MAVLink over UDP; every parser reads it)."""
+        if not self._queue:
+            return
         try:
-            self.sock.sendto(buf, self.remote)
-            self._counters.sent += 1
+            self.sock.sendto(b"".join(self._queue), self.remote)
         except OSError:
             self._counters.send_errors += 1
+        self._queue.clear()
+        self._queued_bytes = 0
 
     def close(self) -> None:
         """Close the socket."""
@@ -219,6 +235,11 @@ class Endpoint:
                 link.send(self._builders[msg_id](link.mav, telemetry))
                 if msg_id == ids.LOCAL_POSITION_NED and link is self._lockstep_link:
                     self._clock.on_sample(telemetry.time_us // 1000, time.monotonic())
+        self._flush()
+
+    def _flush(self) -> None:
+        for link in self.links:
+            link.flush()
 
     def repeat(self) -> None:
         """Re-send what the clock holds at: in BOOT the whole t = 0 state of every link (so
@@ -231,6 +252,7 @@ class Endpoint:
         else:
             link = self._lockstep_link
             link.send(self._local_position_ned(link.mav, telemetry))
+        self._flush()
 
     def _send_status_texts(self) -> None:
         for severity, text in self._vehicle.pop_status_texts():
@@ -388,6 +410,7 @@ class Endpoint:
             except Exception:  # noqa: BLE001 - odd field content must not stop the vehicle
                 counters.handler_errors += 1
         self._send_heartbeat_on_change()
+        self._flush()
 
     def _send_heartbeat_on_change(self) -> None:
         revision = self._vehicle.state_revision
