@@ -67,6 +67,12 @@ def test_locator_maps_every_construct_to_its_line():
     assert "phase[3]" not in lines
 
 
+def test_locator_skips_escaped_quotes_in_strings():
+    text = 'a = """x \\""" still inside\n"""\nb = "q\\"" \nc = """two more quotes""""\nd = 1\n'
+    tomllib.loads(text)
+    assert locate_lines(text) == {"a": 1, "b": 3, "c": 4, "d": 5}
+
+
 def test_locator_handles_crlf_and_empty_documents():
     assert locate_lines("") == {}
     assert locate_lines("a = 1\r\n[t]\r\nb = [\r\n 2,\r\n]\r\n") == {"a": 1, "t": 2, "t.b": 3, "t.b[1]": 4}

@@ -179,15 +179,19 @@ class _Scanner:
 
     def _read_string(self) -> None:
         quote = self._peek()
+        # Only basic (double-quoted) strings have escapes: a backslash takes the next character.
+        escapes = quote == '"'
         if self._text.startswith(quote * 3, self._pos):
-            # Multi-line string: up to two extra quotes may close it (TOML allows """a"""").
-            end = self._text.index(quote * 3, self._pos + 3)
-            while self._text.startswith(quote, end + 3):
-                end += 1
-            self._advance(end + 3 - self._pos)
+            self._advance(3)
+            while not self._text.startswith(quote * 3, self._pos):
+                self._advance(2 if escapes and self._peek() == "\\" else 1)
+            self._advance(3)
+            # Up to two more quotes belong to the content (TOML allows """a"""").
+            for _ in range(2):
+                if self._peek() == quote:
+                    self._advance()
             return
         self._advance()
         while self._peek() != quote:
-            # Only basic strings have escapes; skip the escaped character with its backslash.
-            self._advance(2 if quote == '"' and self._peek() == "\\" else 1)
+            self._advance(2 if escapes and self._peek() == "\\" else 1)
         self._advance()
