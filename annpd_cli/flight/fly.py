@@ -130,6 +130,9 @@ def fly(options: FlyOptions, say=print, confirm=None, view=None) -> FlightOutcom
             runner.stream_idle()
             _expect(link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0), "disarm")
             link.wait_until(lambda: not link.status.armed, TOUCHDOWN_DISARM_TIMEOUT_S, "the vehicle to disarm")
+            # One more row, so that the log itself shows the vehicle disarmed on the ground.
+            samples = runner.state.samples
+            link.wait_until(lambda: runner.state.samples > samples, 5.0, "a state sample after disarming")
         except KeyboardInterrupt:
             _land_or_hold(link, runner, say)
             raise FlightInterrupted(f"interrupted: the vehicle was told to {'hold' if runner.state.touched_down else 'land'}; "
