@@ -86,6 +86,8 @@ class Telemetry:
     true_attitude_q_wxyz: tuple
     attitude_setpoint_q_wxyz: tuple
     thrust_setpoint: float
+    can_arm: bool  # the commander's arming checks pass now (MAV_SYS_STATUS_PREARM_CHECK)
+    offboard_body_rates: bool  # OFFBOARD is flying body-rate setpoints (PX4 base_mode 129, not 145)
 
 
 class Vehicle:
@@ -247,5 +249,6 @@ class Vehicle:
             battery_current_a=self._battery.current_a, sensors_healthy=True,
             true_position_ned_m=phys.position_ned_m, true_velocity_ned_mps=phys.velocity_ned_mps,
             true_attitude_q_wxyz=phys.attitude_q, attitude_setpoint_q_wxyz=ap.attitude_sp_q,
-            thrust_setpoint=ap.thrust_sp,
+            thrust_setpoint=ap.thrust_sp, can_arm=ap.arming_check() is None,
+            offboard_body_rates=ap.nav_mode == FlightMode.OFFBOARD and ap.offboard.kind == "rates",
         )

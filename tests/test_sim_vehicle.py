@@ -52,6 +52,8 @@ def test_telemetry_at_boot_is_a_disarmed_vehicle_on_the_ground_at_home():
     assert t.home_ned_m == (0.0, 0.0, 0.0) and t.local_position_valid and t.sensors_healthy
     assert t.motor_outputs == (0.0,) * 6 and t.motor_failed == (False,) * 6
     assert t.battery_remaining_pct == 100.0 and 16.0 < t.battery_voltage_v <= 16.8
+    assert t.can_arm and not t.offboard_body_rates
+    assert not Vehicle(VehicleConfig()).telemetry().can_arm  # with noise: no GPS fix yet
     v.step()
     assert v.time_us == 2000 == v.telemetry().time_us
 
@@ -76,6 +78,20 @@ def test_position_target_type_mask_and_frames():
     # FORCE_SET with an acceleration is refused, as PX4 ("force not supported").
     assert not v.set_position_target_local_ned(0b111000111111, 1, (0, 0, 0), (0, 0, 0), (1, 0, 0), 0, 0)
     assert v.set_position_target_local_ned(0b110000111111, 8, (0, 0, 0), (0, 0, 0), (1, 0, 0), 0, 0)
+
+
+def test_body_rate_setpoints_fly_in_offboard_and_are_reported():
+    v = Vehicle(VehicleConfig(noise=False))
+    v.set_attitude_target(128 | 64, (1, 0, 0, 0), (0.0, 0.0, 0.0), 0.0)  # rates, thrust ignored
+    v.set_attitude_target(128, (1, 0, 0, 0), (0.0, 0.0, 0.5), 0.6)  # yaw at 0.5 rad/s, thrust 0.6
+    assert v.set_mode(FlightMode.OFFBOARD) == CommandResult.ACCEPTED and v.arm() == CommandResult.ACCEPTED
+    for _ in range(1000):
+        if v.time_us % 20000 == 0:
+            v.set_attitude_target(128, (1, 0, 0, 0), (0.0, 0.0, 0.5), 0.6)
+        v.step()
+    t = v.telemetry()
+    assert t.offboard_body_rates and t.landed_state == LandedState.IN_AIR
+    assert t.angular_rate_frd_radps[2] == pytest.approx(0.5, abs=0.05)
 
 
 def test_parameters_are_px4_named_typed_and_settable():

@@ -224,18 +224,20 @@ class Autopilot:
             return "no valid position estimate"
         return None
 
+    def arming_check(self) -> str | None:
+        """None if the vehicle may arm now (estimate valid, landed, the mode can run), else why not."""
+        if not self.local_position_valid:
+            return "no valid position estimate"
+        if not self.landed:
+            return "vehicle not landed"
+        return self._can_run(self.nav_mode)
+
     def arm(self, forced: bool = False) -> CommandResult:
         """Arm (MAV_CMD_COMPONENT_ARM_DISARM p1=1). MAVLink arming always runs the checks (PX4)."""
         del forced  # PX4: arming from MAVLink runs every check, forced or not
         if self.armed:
             return CommandResult.ACCEPTED
-        reason = None
-        if not self.local_position_valid:
-            reason = "no valid position estimate"
-        elif not self.landed:
-            reason = "vehicle not landed"
-        else:
-            reason = self._can_run(self.nav_mode)
+        reason = self.arming_check()
         if reason is not None:
             self.status_text(SEVERITY_CRITICAL, f"Arming denied: {reason}")
             return CommandResult.TEMPORARILY_REJECTED
