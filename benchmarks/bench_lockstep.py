@@ -24,7 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
-from support_vehicle import command_long, mavlink, mavlink_client, start_vehicle, wait_message  # noqa: E402
+from support_vehicle import command_long, mavlink, mavlink_client, say_hello, start_vehicle, wait_message  # noqa: E402
 
 from sim.autopilot.modes import FlightMode  # noqa: E402
 from sim.clock import Clock, ClockConfig  # noqa: E402
@@ -94,6 +94,7 @@ def bench_lockstep(hover_s: float, rate_hz: float, lean: bool) -> tuple[float, f
         conn = mavlink_client(vehicle.offboard_port)
         sysid = vehicle.sysid
         try:
+            say_hello(conn, vehicle.offboard_local_port)
             first = wait_message(conn, "LOCAL_POSITION_NED", 5.0)
             assert first is not None and first.time_boot_ms == 0
             ack = command_long(conn, sysid, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,

@@ -138,3 +138,11 @@ def drain(conn: mavutil.mavfile) -> None:
     """Discard everything queued on ``conn`` (a socket left unread overflows and drops datagrams)."""
     while conn.recv_msg() is not None:
         pass
+
+
+def say_hello(conn: mavutil.mavfile, vehicle_port: int) -> None:
+    """Send a GCS HEARTBEAT from ``conn``'s socket to the vehicle's local ``vehicle_port``: the
+    vehicle then answers this client at once (a lockstep vehicle sends its t = 0 state) instead
+    of at its next once-a-second repeat."""
+    heartbeat = conn.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    conn.port.sendto(heartbeat.pack(conn.mav), ("127.0.0.1", vehicle_port))

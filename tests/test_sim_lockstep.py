@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 
 import pytest
-from support_vehicle import mavlink, mavlink_client, start_vehicle, wait_message
+from support_vehicle import mavlink, mavlink_client, say_hello, start_vehicle, wait_message
 
 from sim.clock import Clock, ClockConfig, Pacing
 
@@ -130,6 +130,8 @@ PRE_STREAM_S = 1.0        # setpoints before OFFBOARD (contracts §4)
 CLIMB_MARGIN = 0.1        # thrust above hover while climbing
 IDENTITY_Q = [1.0, 0.0, 0.0, 0.0]
 ATTITUDE_ONLY_MASK = 7    # ignore body rates: attitude + thrust, as MAVSDK's set_attitude
+UNREAD_STREAMS = (mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
+                  mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, mavlink.MAVLINK_MSG_ID_ODOMETRY)
 
 
 class LockstepClient:
@@ -195,11 +197,14 @@ def fly_lockstep(seed: int) -> tuple[list[tuple], dict]:
         conn = mavlink_client(vehicle.offboard_port)
         client = LockstepClient(conn, vehicle.sysid)
         try:
-            first = client.next_sample(5.0)                 # the t = 0 state the vehicle repeats
+            say_hello(conn, vehicle.offboard_local_port)
+            first = client.next_sample(5.0)                 # the t = 0 state, sent back at once
             assert first[0] == 0
             wall_start_s = time.monotonic()
             assert client.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
                                   mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / SAMPLE_RATE_HZ) == 0
+            for msg_id in UNREAD_STREAMS:   # neither side packs or parses what nobody reads
+                assert client.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, -1) == 0
             conn.mav.param_request_read_send(vehicle.sysid, 1, b"MPC_THR_HOVER", -1)
             hover = wait_message(conn, "PARAM_VALUE", 2.0, lambda m: m.param_id == "MPC_THR_HOVER").param_value
             time_ms = first[0]

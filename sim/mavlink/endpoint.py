@@ -247,12 +247,16 @@ class Endpoint:
         telemetry = self._vehicle.telemetry()
         if self._clock.pacing is Pacing.BOOT:
             for link in self.links:
-                for msg_id in link.schedule.streamed_ids():
-                    link.send(self._builders[msg_id](link.mav, telemetry))
+                self._send_state(link, telemetry)
         else:
             link = self._lockstep_link
             link.send(self._local_position_ned(link.mav, telemetry))
         self._flush()
+
+    def _send_state(self, link: Link, telemetry: Telemetry) -> None:
+        """One message of every stream ``link`` carries, from ``telemetry``."""
+        for msg_id in link.schedule.streamed_ids():
+            link.send(self._builders[msg_id](link.mav, telemetry))
 
     def _send_status_texts(self) -> None:
         for severity, text in self._vehicle.pop_status_texts():
@@ -377,6 +381,7 @@ class Endpoint:
         """Parse one datagram received on ``link`` from ``addr`` and act on each message in it."""
         counters = self.counters
         counters.datagrams += 1
+        booting = self._clock.pacing is Pacing.BOOT
         mav = link.mav
         try:
             msgs = mav.parse_buffer(data) or ()
@@ -410,6 +415,10 @@ class Endpoint:
             except Exception:  # noqa: BLE001 - odd field content must not stop the vehicle
                 counters.handler_errors += 1
         self._send_heartbeat_on_change()
+        if booting and self._clock.pacing is not Pacing.BOOT:
+            # The first client spoke: give it the t = 0 state now rather than at the next
+            # once-a-second repeat (a client that talks first need not wait to discover us).
+            self._send_state(link, self._vehicle.telemetry())
         self._flush()
 
     def _send_heartbeat_on_change(self) -> None:
