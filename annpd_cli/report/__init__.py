@@ -6,9 +6,21 @@ own (``annpd_cli.flightlog.metrics``), re-exported: reports depend on logs, neve
 """
 
 from annpd_cli.flightlog.metrics import tracking_metrics
-from annpd_cli.report.figures import FIGURE_FILES, write_figures
 from annpd_cli.report.flights import CONTROLLER_NAMES, LoadedFlight, controller_label, load_flights
 from annpd_cli.report.tables import default_report_dir, report, summary_table
+
+# The figures pull in matplotlib (about a second to import): loaded on first use only, so that
+# ``annpd fly`` printing its table does not pay for plots it does not draw.
+_LAZY = {"FIGURE_FILES", "write_figures"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        from annpd_cli.report import figures
+
+        return getattr(figures, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "CONTROLLER_NAMES",

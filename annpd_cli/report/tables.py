@@ -10,7 +10,6 @@ from rich.table import Table
 
 from annpd_cli.flightlog import MetricsParams, build_summary
 from annpd_cli.flightlog.metrics import DEFAULT_METRICS_PARAMS
-from annpd_cli.report.figures import write_figures
 from annpd_cli.report.flights import controller_label, unique_labels
 
 # (row name, value of a summary) for the table, in the order shown; the metrics are defined in
@@ -94,6 +93,8 @@ def report(
     """
     if not log_dirs:
         raise ValueError("report needs at least one log directory")
+    from annpd_cli.report.figures import write_figures  # matplotlib: only when figures are drawn
+
     summaries = [build_summary(log_dir, params) for log_dir in log_dirs]
     figure_dir = Path(out_dir) if out_dir is not None else default_report_dir(log_dirs)
     write_figures(log_dirs, figure_dir, dpi=dpi, params=params)
