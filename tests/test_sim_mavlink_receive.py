@@ -1,0 +1,79 @@
+"""The receive path never raises: random bytes and well-framed messages with absurd fields go
+through ``Endpoint.handle_datagram`` in-process (no client; replies go to the discard port)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from support_vehicle import mavlink
+
+from sim.autopilot.modes import FlightMode
+from sim.clock import Clock, ClockConfig
+from sim.mavlink import streams
+from sim.mavlink.endpoint import Endpoint, LinkConfig
+from sim.vehicle import Vehicle, VehicleConfig
+
+DISCARD = ("127.0.0.1", 9)
+SENDER = mavlink.MAVLink(None, srcSystem=245, srcComponent=190)
+floats = st.one_of(st.floats(width=32), st.sampled_from([math.nan, math.inf, -math.inf, 0.0, 1.0, 21196.0]))
+commands = st.sampled_from([20, 21, 22, 176, 400, 410, 420, 511, 512, 519, 520, 183, 0, 65535])
+
+
+@pytest.fixture(scope="module")
+def endpoint():
+    vehicle = Vehicle(VehicleConfig(seed=3, noise=False))
+    clock = Clock(ClockConfig(speed=1.0), time.monotonic())
+    ep = Endpoint(vehicle, (LinkConfig("offboard", 0, 9, streams.ONBOARD_RATES_HZ),
+                            LinkConfig("gcs", 0, 9, streams.GCS_RATES_HZ)), clock, 1)
+    yield ep
+    ep.close()
+
+
+def feed(endpoint, data: bytes) -> None:
+    endpoint.handle_datagram(endpoint.links[0], data, DISCARD)
+    assert endpoint.counters.handler_errors == 0
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.binary(max_size=300))
+def test_random_bytes(endpoint, data):
+    feed(endpoint, data)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(commands, st.lists(floats, min_size=7, max_size=7), st.sampled_from([0, 1, 2]), st.sampled_from([0, 1, 7]))
+def test_command_long_with_any_params(endpoint, command, params, target_system, target_component):
+    feed(endpoint, SENDER.command_long_encode(target_system, target_component, command, 0, *params).pack(SENDER))
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.integers(0, 255), st.lists(floats, min_size=4, max_size=4), st.lists(floats, min_size=4, max_size=4))
+def test_setpoints_with_any_fields(endpoint, type_mask, q, rates_thrust):
+    feed(endpoint, SENDER.set_attitude_target_encode(0, 1, 1, type_mask, q, *rates_thrust).pack(SENDER))
+    feed(endpoint, SENDER.set_position_target_local_ned_encode(
+        0, 1, 1, type_mask % 10, type_mask * 16, *(rates_thrust * 3)[:11]).pack(SENDER))
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.text(max_size=20), floats, st.integers(0, 10), st.integers(-2, 200))
+def test_param_messages_with_any_fields(endpoint, name, value, param_type, index):
+    param_id = name.encode("utf-8", errors="replace")[:16]
+    feed(endpoint, SENDER.param_set_encode(1, 1, param_id, value, param_type).pack(SENDER))
+    feed(endpoint, SENDER.param_request_read_encode(1, 1, param_id, index).pack(SENDER))
+
+
+def test_vehicle_still_flies_after_the_fuzz(endpoint):
+    vehicle = endpoint._vehicle
+    for _ in range(500):
+        vehicle.step()
+        endpoint.publish()
+    telemetry = vehicle.telemetry()
+    assert all(math.isfinite(v) for v in telemetry.true_position_ned_m + telemetry.true_velocity_ned_mps)
+    assert telemetry.mode in FlightMode
+    counters = endpoint.counters
+    assert counters.handler_errors == 0
+    assert counters.handled > 200 and counters.malformed > 100 and counters.off_target > 50   # not vacuous
