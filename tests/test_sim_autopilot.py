@@ -260,8 +260,11 @@ def test_return_to_launch_comes_home_and_lands():
     assert v.params.set("RTL_RETURN_ALT", 5.0)
     v.set_position_target_local_ned(POSITION_MASK, 1, (8.0, -6.0, -3.0), (0, 0, 0), (0, 0, 0), 0.0, 0.0)
     assert v.set_mode(FlightMode.OFFBOARD) == CommandResult.ACCEPTED
-    run(v, 8.0, lambda veh: veh.set_position_target_local_ned(POSITION_MASK, 1, (8.0, -6.0, -3.0), (0, 0, 0), (0, 0, 0), 0.0, 0.0)
-        if veh.time_us % 20000 == 0 else None)
+    def send(veh):
+        if veh.time_us % 20000 == 0:
+            veh.set_position_target_local_ned(POSITION_MASK, 1, (8.0, -6.0, -3.0), (0, 0, 0), (0, 0, 0), 0.0, 0.0)
+
+    run(v, 8.0, send)
     assert horizontal_error_m(v, (8.0, -6.0)) < 0.3
     assert v.return_to_launch() == CommandResult.ACCEPTED
     run(v, 25.0)

@@ -75,10 +75,10 @@ def test_torque_sign_of_every_rotor_follows_eq2(number):
     forces = [0.0] * 7
     torques = [0.0] * 7
     forces[number], torques[number] = f, tau
-    l = AIRFRAME.arm_length_m
-    s = math.sqrt(3.0) / 2.0 * l
+    arm_m = AIRFRAME.arm_length_m
+    s = math.sqrt(3.0) / 2.0 * arm_m
     tau_p = (forces[5] + forces[6] - forces[1] - forces[2]) * s
-    tau_q = (forces[3] + forces[4]) * l - (forces[1] + forces[2] + forces[5] + forces[6]) * 0.5 * l
+    tau_q = (forces[3] + forces[4]) * arm_m - (forces[1] + forces[2] + forces[5] + forces[6]) * 0.5 * arm_m
     tau_r = torques[1] + torques[3] + torques[5] - torques[2] - torques[4] - torques[6]
     assert thrust == pytest.approx(f)
     assert (tau_x, -tau_y, -tau_z) == pytest.approx((tau_p, tau_q, tau_r), rel=1e-12, abs=1e-15)
@@ -99,8 +99,9 @@ def test_corrected_pseudo_inverse_is_a_right_inverse():
     # Eq 13 as printed, (BᵀB)⁻¹Bᵀ, does not exist: BᵀB is 6×6 of rank 4.
     assert np.linalg.matrix_rank(b.T @ b) == 4
     # Rows of B are orthogonal: B·Bᵀ = diag(6K_F², 3K_F²l², 3K_F²l², 6K_τ²).
-    kf, kt, l = AIRFRAME.k_f_n_per_radps2, AIRFRAME.k_tau_nm_per_radps2, AIRFRAME.arm_length_m
-    assert np.allclose(b @ b.T, np.diag([6 * kf**2, 3 * kf**2 * l**2, 3 * kf**2 * l**2, 6 * kt**2]), rtol=1e-12)
+    kf, kt, arm_m = AIRFRAME.k_f_n_per_radps2, AIRFRAME.k_tau_nm_per_radps2, AIRFRAME.arm_length_m
+    expected = np.diag([6 * kf**2, 3 * (kf * arm_m) ** 2, 3 * (kf * arm_m) ** 2, 6 * kt**2])
+    assert np.allclose(b @ b.T, expected, rtol=1e-12)
 
 
 def test_wrench_with_rotor_1_dead_matches_section_5_3():

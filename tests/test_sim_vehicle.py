@@ -21,7 +21,8 @@ def _scripted_flight(config: VehicleConfig, steps: int = 3000) -> list[Telemetry
         if k % 10 == 0:
             thrust = 0.0 if k < 600 else (0.6 if k < 1200 else hover)
             pitch = 0.05 * math.sin(k * 0.01)
-            v.set_attitude_target(ATTITUDE_MASK, (math.cos(pitch / 2), 0.0, math.sin(pitch / 2), 0.0), (0, 0, 0), thrust)
+            q = (math.cos(pitch / 2), 0.0, math.sin(pitch / 2), 0.0)
+            v.set_attitude_target(ATTITUDE_MASK, q, (0, 0, 0), thrust)
             out.append(v.telemetry())
         if k == 600:
             assert v.set_mode(FlightMode.OFFBOARD) == CommandResult.ACCEPTED

@@ -82,7 +82,8 @@ class Allocator:
         neg = []
         for k, want in enumerate(torque):
             row = self._eff_torque[k]
-            miss = want - (row[0] * sp[0] + row[1] * sp[1] + row[2] * sp[2] + row[3] * sp[3] + row[4] * sp[4] + row[5] * sp[5])
+            got = row[0] * sp[0] + row[1] * sp[1] + row[2] * sp[2] + row[3] * sp[3] + row[4] * sp[4] + row[5] * sp[5]
+            miss = want - got
             pos.append(miss > 1e-3)
             neg.append(miss < -1e-3)
         self.saturation_positive = (pos[0], pos[1], pos[2])

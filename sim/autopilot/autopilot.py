@@ -40,6 +40,7 @@ SEVERITY_INFO = 6
 _ATT_IGNORE_ROLL_RATE = 1
 _ATT_IGNORE_PITCH_RATE = 2
 _ATT_IGNORE_YAW_RATE = 4
+_ATT_IGNORE_RATES = (_ATT_IGNORE_ROLL_RATE, _ATT_IGNORE_PITCH_RATE, _ATT_IGNORE_YAW_RATE)
 _ATT_IGNORE_THRUST = 64
 _ATT_IGNORE_ATTITUDE = 128
 # SET_POSITION_TARGET_LOCAL_NED type_mask bits.
@@ -335,11 +336,14 @@ class Autopilot:
             sp.q = (q_wxyz[0] / n, q_wxyz[1] / n, q_wxyz[2] / n, q_wxyz[3] / n)
             sp.yaw_rate_ff_radps = 0.0 if type_mask & _ATT_IGNORE_YAW_RATE else float(body_rates_frd_radps[2])
         elif not (type_mask & _ATT_IGNORE_ROLL_RATE and type_mask & _ATT_IGNORE_PITCH_RATE):
-            sp.kind = "rates"
-            sp.rates_frd_radps = tuple(
+            rates = tuple(
                 0.0 if type_mask & bit else float(r)
-                for bit, r in zip((_ATT_IGNORE_ROLL_RATE, _ATT_IGNORE_PITCH_RATE, _ATT_IGNORE_YAW_RATE), body_rates_frd_radps)
+                for bit, r in zip(_ATT_IGNORE_RATES, body_rates_frd_radps, strict=True)
             )
+            if not all(math.isfinite(r) for r in rates):
+                return
+            sp.kind = "rates"
+            sp.rates_frd_radps = rates
         else:
             return
         if not type_mask & _ATT_IGNORE_THRUST and math.isfinite(thrust):
@@ -352,9 +356,9 @@ class Autopilot:
         """SET_POSITION_TARGET_LOCAL_NED (frames LOCAL_NED and BODY_NED); False if rejected."""
         if frame not in (MAV_FRAME_LOCAL_NED, MAV_FRAME_BODY_NED):
             return False
-        pos = tuple(NAN if type_mask & b else float(v) for b, v in zip(_POS_IGNORE, position_ned_m))
-        vel = tuple(NAN if type_mask & b else float(v) for b, v in zip(_VEL_IGNORE, velocity_ned_mps))
-        acc = tuple(NAN if type_mask & b else float(v) for b, v in zip(_ACC_IGNORE, acceleration_ned_mps2))
+        pos = tuple(NAN if type_mask & b else float(v) for b, v in zip(_POS_IGNORE, position_ned_m, strict=True))
+        vel = tuple(NAN if type_mask & b else float(v) for b, v in zip(_VEL_IGNORE, velocity_ned_mps, strict=True))
+        acc = tuple(NAN if type_mask & b else float(v) for b, v in zip(_ACC_IGNORE, acceleration_ned_mps2, strict=True))
         has_acc = any(math.isfinite(a) for a in acc)
         if type_mask & _POS_FORCE and has_acc:
             return False  # PX4: "force not supported"
@@ -420,12 +424,15 @@ class Autopilot:
         t_us = self._time_us
         applied_thrust = self.thrust_sp if self.armed else 0.0
         p = self.params
-        landed = self._land.update(t_us * 1e-6, applied_thrust, p.get("MPC_THR_MIN"), p.get("MPC_THR_HOVER"), self._est_vel)
+        landed = self._land.update(t_us * 1e-6, applied_thrust, p.get("MPC_THR_MIN"), p.get("MPC_THR_HOVER"),
+                                   self._est_vel)
         if landed:
             state = LandedState.ON_GROUND
         elif self.nav_mode == FlightMode.AUTO_TAKEOFF:
             state = LandedState.TAKEOFF
-        elif self.nav_mode == FlightMode.AUTO_LAND or (self.nav_mode == FlightMode.AUTO_RTL and self._rtl_phase == "land"):
+        elif self.nav_mode == FlightMode.AUTO_LAND or (
+            self.nav_mode == FlightMode.AUTO_RTL and self._rtl_phase == "land"
+        ):
             state = LandedState.LANDING
         else:
             state = LandedState.IN_AIR
@@ -448,7 +455,8 @@ class Autopilot:
                 limit_s = p.get("COM_DISARM_PRFLT")
                 since_us = max(self._landed_since_us, self._arm_time_us)
             if limit_s > 0.0 and t_us - since_us >= limit_s * 1e6:
-                self._disarm("Disarmed by auto disarm on land" if self._has_flown else "Disarmed by auto preflight disarming")
+                self._disarm("Disarmed by auto disarm on land" if self._has_flown
+                             else "Disarmed by auto preflight disarming")
                 return
         if self.nav_mode == FlightMode.OFFBOARD and not self._offboard_signal_fresh():
             self._offboard_lost()
@@ -499,7 +507,8 @@ class Autopilot:
             speed = self.params.get("MPC_TKO_SPEED")
             self._takeoff_z_sp = max(target_z, self._takeoff_z_sp - speed * dt_s)
             vz_ff = -speed if self._takeoff_z_sp > target_z else NAN
-            self._fly_trajectory((hx, hy, self._takeoff_z_sp), (NAN, NAN, vz_ff), (NAN, NAN, NAN), self._hold_yaw, NAN, dt_s)
+            self._fly_trajectory((hx, hy, self._takeoff_z_sp), (NAN, NAN, vz_ff), (NAN, NAN, NAN), self._hold_yaw,
+                                 NAN, dt_s)
             if abs(self._est_pos[2] - target_z) < _TAKEOFF_ACCEPT_M:
                 self.status_text(SEVERITY_INFO, "Takeoff complete")
                 self.user_mode = self.nav_mode = FlightMode.AUTO_LOITER
@@ -539,7 +548,8 @@ class Autopilot:
             else:
                 sx, sy = home[0], home[1]
             self._rtl_sp_xy = (sx, sy)
-            self._fly_trajectory((sx, sy, self._hold_pos[2]), (NAN, NAN, NAN), (NAN, NAN, NAN), self._hold_yaw, NAN, dt_s)
+            self._fly_trajectory((sx, sy, self._hold_pos[2]), (NAN, NAN, NAN), (NAN, NAN, NAN), self._hold_yaw, NAN,
+                                 dt_s)
             if math.hypot(home[0] - px, home[1] - py) < _RTL_ACCEPT_M and dist <= step:
                 self._rtl_phase = "land"
                 self.status_text(SEVERITY_INFO, "RTL: landing")
@@ -548,7 +558,8 @@ class Autopilot:
         self._fly_trajectory((home[0], home[1], NAN), (NAN, NAN, self.params.get("MPC_LAND_SPEED")), (NAN, NAN, NAN),
                              self._hold_yaw, NAN, dt_s)
 
-    def _fly_trajectory(self, pos: Vec3, vel: Vec3, acc: Vec3, yaw_rad: float, yaw_rate_radps: float, dt_s: float) -> None:
+    def _fly_trajectory(self, pos: Vec3, vel: Vec3, acc: Vec3, yaw_rad: float, yaw_rate_radps: float,
+                        dt_s: float) -> None:
         """Run the position controller on a trajectory setpoint (idle on the ground unless climbing)."""
         if self.landed and self.nav_mode != FlightMode.AUTO_TAKEOFF:
             climb = (math.isfinite(pos[2]) and pos[2] < self._est_pos[2] - _CLIMB_INTENT_M) or (
@@ -576,7 +587,7 @@ def _rotate_finite(q: Quat, v: tuple, origin: Vec3 | None) -> tuple:
     mask = [math.isfinite(c) for c in v]
     if not any(mask):
         return v
-    r = q_rotate(q, tuple(c if m else 0.0 for c, m in zip(v, mask)))
+    r = q_rotate(q, tuple(c if m else 0.0 for c, m in zip(v, mask, strict=True)))
     if origin is not None:
         r = (r[0] + origin[0], r[1] + origin[1], r[2] + origin[2])
-    return tuple(c if m else NAN for c, m in zip(r, mask))
+    return tuple(c if m else NAN for c, m in zip(r, mask, strict=True))

@@ -72,8 +72,10 @@ class NavigationEstimator:
         period = self._gps_period_steps * step_dt_s
         # Process noise: accelerometer noise over a fix period plus model slack for unmodelled jerk.
         accel_density = params.accel_sigma_mps2 * math.sqrt(step_dt_s / period) + 0.5
-        k_xy = steady_state_gain(period, accel_density, math.hypot(params.gps_xy_sigma_m, params.gps_bias_sigma_m), params.gps_vel_sigma_mps)
-        k_z = steady_state_gain(period, accel_density, math.hypot(params.gps_z_sigma_m, params.gps_bias_sigma_m), params.gps_vel_sigma_mps)
+        xy_sigma_m = math.hypot(params.gps_xy_sigma_m, params.gps_bias_sigma_m)
+        z_sigma_m = math.hypot(params.gps_z_sigma_m, params.gps_bias_sigma_m)
+        k_xy = steady_state_gain(period, accel_density, xy_sigma_m, params.gps_vel_sigma_mps)
+        k_z = steady_state_gain(period, accel_density, z_sigma_m, params.gps_vel_sigma_mps)
         self._gains = tuple(tuple(float(v) for v in k.ravel()) for k in (k_xy, k_xy, k_z))
         self._accel_noise = NormalStream3(seed, "imu.accel")
         self._gyro_noise = NormalStream3(seed, "imu.gyro")

@@ -83,9 +83,9 @@ def rotor_table(params: AirframeParams) -> tuple[Rotor, ...]:
     front left. FRD flips y. Upper rotors spin CW seen from above, so their reaction torque turns the
     body CCW seen from above: negative about FRD z (down); the paper's eq 2 writes it +τ about FLU z.
     """
-    l = params.arm_length_m
-    h = math.sqrt(3.0) / 2.0 * l
-    arms_frd = ((0.5 * l, h), (-l, 0.0), (0.5 * l, -h))  # front right, rear, front left (FRD y)
+    arm_m = params.arm_length_m
+    h = math.sqrt(3.0) / 2.0 * arm_m
+    arms_frd = ((0.5 * arm_m, h), (-arm_m, 0.0), (0.5 * arm_m, -h))  # front right, rear, front left (FRD y)
     rotors = []
     for arm, (x, y) in enumerate(arms_frd):
         upper_index = 2 * arm
@@ -96,13 +96,14 @@ def rotor_table(params: AirframeParams) -> tuple[Rotor, ...]:
 
 def allocation_matrix_flu(params: AirframeParams) -> np.ndarray:
     """B of eq 12 (4×6): [T, τ_p, τ_q, τ_r] (paper, FLU) = B · [Ω₁², …, Ω₆²]."""
-    kf, kt, l = params.k_f_n_per_radps2, params.k_tau_nm_per_radps2, params.arm_length_m
-    s = math.sqrt(3.0) / 2.0 * l
+    kf, kt, arm_m = params.k_f_n_per_radps2, params.k_tau_nm_per_radps2, params.arm_length_m
+    s = math.sqrt(3.0) / 2.0 * arm_m
+    half = arm_m / 2
     return np.array(
         [
             [kf, kf, kf, kf, kf, kf],
             [-kf * s, -kf * s, 0.0, 0.0, kf * s, kf * s],
-            [-kf * l / 2, -kf * l / 2, kf * l, kf * l, -kf * l / 2, -kf * l / 2],
+            [-kf * half, -kf * half, kf * arm_m, kf * arm_m, -kf * half, -kf * half],
             [kt, -kt, kt, -kt, kt, -kt],
         ]
     )
@@ -111,15 +112,16 @@ def allocation_matrix_flu(params: AirframeParams) -> np.ndarray:
 def allocation_pinv_flu(params: AirframeParams) -> np.ndarray:
     """B⁺ of eq 14 (6×4), corrected: the right pseudo-inverse Bᵀ(BBᵀ)⁻¹ (eq 13 prints (BᵀB)⁻¹Bᵀ,
     which does not exist for a 4×6 B), with K₂ = 2."""
-    kf, kt, l = params.k_f_n_per_radps2, params.k_tau_nm_per_radps2, params.arm_length_m
+    kf, kt = params.k_f_n_per_radps2, params.k_tau_nm_per_radps2
+    kfl = kf * params.arm_length_m
     r3 = math.sqrt(3.0)
     rows = [
-        [1 / kf, -r3 / (kf * l), -1 / (kf * l), 1 / kt],
-        [1 / kf, -r3 / (kf * l), -1 / (kf * l), -1 / kt],
-        [1 / kf, 0.0, 2 / (kf * l), 1 / kt],
-        [1 / kf, 0.0, 2 / (kf * l), -1 / kt],
-        [1 / kf, r3 / (kf * l), -1 / (kf * l), 1 / kt],
-        [1 / kf, r3 / (kf * l), -1 / (kf * l), -1 / kt],
+        [1 / kf, -r3 / kfl, -1 / kfl, 1 / kt],
+        [1 / kf, -r3 / kfl, -1 / kfl, -1 / kt],
+        [1 / kf, 0.0, 2 / kfl, 1 / kt],
+        [1 / kf, 0.0, 2 / kfl, -1 / kt],
+        [1 / kf, r3 / kfl, -1 / kfl, 1 / kt],
+        [1 / kf, r3 / kfl, -1 / kfl, -1 / kt],
     ]
     return np.array(rows) / 6.0
 
