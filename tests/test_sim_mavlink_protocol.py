@@ -253,3 +253,26 @@ def test_garbage_is_counted_and_survived():
     assert int(counters["malformed"]) >= 5
     assert int(counters["handler_errors"]) == 0
     assert math.isfinite(float(counters["sent"]))
+
+
+def test_each_link_answers_whoever_last_sent_to_it(vehicle):
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(2.0)
+    try:
+        sender = mavlink.MAVLink(None, srcSystem=250, srcComponent=1)
+        two_pings = sender.ping_encode(5, 1, 0, 0).pack(sender) + sender.ping_encode(6, 2, 0, 0).pack(sender)
+        sock.sendto(two_pings, ("127.0.0.1", vehicle.gcs_local_port))   # two frames in one datagram
+        parser = mavlink.MAVLink(None)
+        pongs, streamed = set(), set()
+        deadline = time.monotonic() + 2.0
+        while time.monotonic() < deadline and not (pongs == {1, 2} and "HEARTBEAT" in streamed):
+            data, _ = sock.recvfrom(4096)
+            for msg in parser.parse_buffer(data) or ():
+                if msg.get_type() == "PING":
+                    pongs.add(msg.seq)
+                streamed.add(msg.get_type())
+        assert pongs == {1, 2}
+        assert {"HEARTBEAT", "ATTITUDE"} <= streamed   # the GCS link now streams to this socket
+    finally:
+        sock.close()
