@@ -111,7 +111,7 @@ class Vehicle:
         )
         self._physics.set_wind(self._wind.wind_ned_mps)
         self._nav = NavigationEstimator(SensorParams(), config.seed, self.PHYSICS_DT_S, config.noise)
-        self._autopilot = Autopilot(self.params, self.airframe)
+        self._autopilot = Autopilot(self.params, self.airframe, self.PHYSICS_DT_S)
         self._battery = Battery(BatteryParams())
         self._step = 0
         self._cos_home_lat = math.cos(math.radians(config.home_lat_deg))

@@ -13,8 +13,8 @@ Offboard-loss actions (COM_OBL_RC_ACT): 0 → POSCTL (hold position), 1 → ALTC
 3 → AUTO.RTL, 4 → AUTO.LAND, 5 → AUTO.LOITER, 6 (terminate) and 7 → disarm at once (the vehicle
 falls). The fallback is latched until the user selects a mode again (or disarms).
 
-Loop rates (vehicle steps of 2 ms): rate control and allocation 500 Hz, attitude control 250 Hz,
-navigator and position control 100 Hz, land detector and commander timers 50 Hz.
+Loop rates (with the vehicle's 2 ms steps): rate control and allocation 500 Hz, attitude control
+250 Hz, navigator and position control 100 Hz, land detector and commander timers 50 Hz.
 """
 
 from __future__ import annotations
@@ -67,7 +67,10 @@ MOTOR_UNIT = 101  # FAILURE_UNIT_SYSTEM_MOTOR
 FAILURE_OK = 0
 FAILURE_OFF = 1
 
-_DGYRO_ALPHA = 0.002 / (0.002 + 1.0 / (2.0 * math.pi * 30.0))  # 30 Hz low-pass at the 500 Hz rate loop
+DGYRO_CUTOFF_HZ = 30.0  # PX4 IMU_DGYRO_CUTOFF: low-pass of the differenced gyro for the rate D term
+ATTITUDE_RATE_HZ = 250.0
+NAVIGATOR_RATE_HZ = 100.0  # navigator and position controller
+COMMANDER_RATE_HZ = 50.0  # land detector, auto-disarm, offboard-loss check
 _TAKEOFF_ACCEPT_M = 0.2  # takeoff is complete within this altitude error
 _RTL_ACCEPT_M = 1.0  # RTL has arrived above home within this horizontal distance
 _CLIMB_INTENT_M = 0.2  # a position setpoint this far above the vehicle on the ground means take off
@@ -96,14 +99,18 @@ class OffboardSetpoint:
 class Autopilot:
     """Commander + navigator + PX4 control cascade for one vehicle.
 
-    Per physics step: ``set_estimate(...)``, then ``update(time_us)`` → motor commands (0..1).
+    Per physics step of ``step_dt_s``: ``set_estimate(...)``, then ``update(time_us)`` → motor
+    commands (0..1). The rate loop runs every step; the slower loops every whole number of steps.
     Commands (``arm``, ``set_mode``, ...) and offboard setpoints may come between steps.
     """
 
-    STEP_US = 2000
-
-    def __init__(self, params: Parameters, airframe: AirframeParams) -> None:
+    def __init__(self, params: Parameters, airframe: AirframeParams, step_dt_s: float) -> None:
         self.params = params
+        self._dt_s = step_dt_s
+        self._attitude_every = max(1, round(1.0 / (ATTITUDE_RATE_HZ * step_dt_s)))
+        self._navigator_every = max(1, round(1.0 / (NAVIGATOR_RATE_HZ * step_dt_s)))
+        self._commander_every = max(1, round(1.0 / (COMMANDER_RATE_HZ * step_dt_s)))
+        self._dgyro_alpha = step_dt_s / (step_dt_s + 1.0 / (2.0 * math.pi * DGYRO_CUTOFF_HZ))
         self._allocator = Allocator(airframe)
         self._att = AttitudeControl(AttitudeGains())
         self._rate = RateControl(RateGains())
@@ -387,13 +394,13 @@ class Autopilot:
         self._time_us = time_us
         step = self._step
         self._step += 1
-        dt_s = self.STEP_US * 1e-6
-        if step % 10 == 0:
+        dt_s = self._dt_s
+        if step % self._commander_every == 0:
             self._apply_params()
             self._commander_tick()
-        if step % 5 == 0:
-            self._navigator_tick(5 * dt_s)
-        if step % 2 == 0 and self._rate_sp_direct is None:
+        if step % self._navigator_every == 0:
+            self._navigator_tick(self._navigator_every * dt_s)
+        if step % self._attitude_every == 0 and self._rate_sp_direct is None:
             self._att.set_attitude_setpoint(self.attitude_sp_q, self._yaw_rate_ff)
             self._rate.set_rate_setpoint(self._att.update(self._est_q))
         elif self._rate_sp_direct is not None:
@@ -402,7 +409,7 @@ class Autopilot:
         rx, ry, rz = rate = self._est_rate
         px, py, pz = self._prev_rate
         self._prev_rate = rate
-        a = _DGYRO_ALPHA
+        a = self._dgyro_alpha
         inv_dt = 1.0 / dt_s
         ax, ay, az = self._ang_acc
         ax += a * ((rx - px) * inv_dt - ax)

@@ -48,10 +48,6 @@ class AirframeParams:
         """Thrust of one clean-inflow rotor at full command, N."""
         return self.k_f_n_per_radps2 * self.omega_max_radps**2
 
-    def rotor_table(self) -> tuple["Rotor", ...]:
-        """The six rotors in FRD, numbered as eq 2 (odd = upper CW, even = lower CCW)."""
-        return rotor_table(self)
-
     def hover_thrust(self, mass_kg: float | None = None) -> float:
         """Normalised collective command (0..1) that holds ``mass_kg`` (default: this airframe's) level.
 
@@ -77,7 +73,8 @@ class Rotor:
 
 
 def rotor_table(params: AirframeParams) -> tuple[Rotor, ...]:
-    """Build the FRD rotor table from the paper's FLU geometry (eq 2, algorithm.md §5.2).
+    """The six rotors in FRD, numbered as eq 2 (odd = upper CW, even = lower CCW), built from the
+    paper's FLU geometry (eq 2, algorithm.md §5.2).
 
     FLU: arm of rotors 1-2 at (l/2, -√3/2·l) front right, 3-4 at (-l, 0) rear, 5-6 at (l/2, +√3/2·l)
     front left. FRD flips y. Upper rotors spin CW seen from above, so their reaction torque turns the

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from sim.physics.airframe import GRAVITY_MPS2, ROTOR_COUNT, AirframeParams
+from sim.physics.airframe import GRAVITY_MPS2, ROTOR_COUNT, AirframeParams, rotor_table
 from sim.physics.rotation import Quat, Vec3
 
 
@@ -34,7 +34,7 @@ class Multirotor:
         # else -1) and the lower-rotor thrust factor.
         self._rotor_rows = tuple(
             (r.x_m, r.y_m, r.yaw_torque_sign, -1 if r.upper else r.partner_index, params.lower_rotor_efficiency)
-            for r in params.rotor_table()
+            for r in rotor_table(params)
         )
         self._lag_dt_s = -1.0
         self._lag_up = self._lag_down = 0.0

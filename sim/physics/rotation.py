@@ -12,9 +12,6 @@ import math
 Quat = tuple[float, float, float, float]
 Vec3 = tuple[float, float, float]
 
-IDENTITY: Quat = (1.0, 0.0, 0.0, 0.0)
-
-
 def q_mul(a: Quat, b: Quat) -> Quat:
     """Hamilton product a ⊗ b."""
     aw, ax, ay, az = a
@@ -52,11 +49,6 @@ def q_rotate(q: Quat, v: Vec3) -> Vec3:
         vy + w * ty + (z * tx - x * tz),
         vz + w * tz + (x * ty - y * tx),
     )
-
-
-def q_rotate_inverse(q: Quat, v: Vec3) -> Vec3:
-    """Rotate a world vector v into the body frame: R(q)ᵀ·v."""
-    return q_rotate(q_conj(q), v)
 
 
 def q_dcm_z(q: Quat) -> Vec3:
