@@ -93,8 +93,8 @@ def test_plan_from_an_offset_start_takes_off_vertically_from_there():
     start = (0.3, -0.2, 0.05)  # on the ground, 5 cm below home's estimate
     plan = mission.plan(start)
     assert plan.reference(0.0).position_ned_m == start
-    assert _close(plan.reference(plan.phases[0].t_end_s).position_ned_m, (0.3, -0.2, -3.0))
-    assert plan.phases[0].t_end_s == pytest.approx(3.05 / 1.5)  # the default 1.5 m/s climb
+    assert _close(plan.reference(plan.phases[0].t_end_s).position_ned_m, (0.3, -0.2, -5.0))
+    assert plan.phases[0].t_end_s == pytest.approx(5.05 / 1.5)  # the default 1.5 m/s climb
     assert plan.landing_site_ned_m == (0.3, -0.2, 0.0)  # no `at`: lands below where it hovered
 
 
@@ -276,8 +276,8 @@ def test_events_resolve_from_phases_and_sort(tmp_path):
     plan = mission.plan(HOME)
     assert [(e.motor, e.restore, e.t_s) for e in plan.events] == [(5, False, 1.0), (3, False, 5.5), (3, True, 9.0)]
     hover_failure = load_mission(MISSIONS_DIR / "hover_failure.toml").plan(HOME)
-    assert [(e.motor, e.t_s) for e in hover_failure.events] == [(1, 2.0 + 5.0)]
-    assert hover_failure.phases[hover_failure.phase_at(7.0) - 1].type == "hover"
+    assert [(e.motor, e.t_s) for e in hover_failure.events] == [(1, pytest.approx(5.0 / 1.5 + 5.0))]
+    assert hover_failure.phases[hover_failure.phase_at(8.4) - 1].type == "hover"
 
 
 # -- properties over random waypoint missions -----------------------------------------------------
