@@ -115,6 +115,8 @@ class Vehicle:
         self._battery = Battery(BatteryParams())
         self._step = 0
         self._cos_home_lat = math.cos(math.radians(config.home_lat_deg))
+        # The endpoint asks for telemetry several times per step; any input or step invalidates it.
+        self._telemetry: Telemetry | None = None
         self._publish_estimate()
 
     # -- clock ---------------------------------------------------------------------------------------
@@ -140,6 +142,7 @@ class Vehicle:
         if k % self._BATTERY_EVERY == 0:
             self._battery.update(commands, self._BATTERY_EVERY * self.PHYSICS_DT_S)
         self._step = k + 1
+        self._telemetry = None
         self._nav.update(phys.position_ned_m, phys.velocity_ned_mps, phys.acceleration_ned_mps2,
                          phys.attitude_q, phys.rate_frd_radps)
         self._publish_estimate()
@@ -152,26 +155,32 @@ class Vehicle:
     # -- commander -----------------------------------------------------------------------------------
     def arm(self, forced: bool = False) -> CommandResult:
         """MAV_CMD_COMPONENT_ARM_DISARM p1=1 (checks: estimate valid, landed, mode can run)."""
+        self._telemetry = None
         return self._autopilot.arm(forced)
 
     def disarm(self, forced: bool = False) -> CommandResult:
         """MAV_CMD_COMPONENT_ARM_DISARM p1=0; in the air only if forced."""
+        self._telemetry = None
         return self._autopilot.disarm(forced)
 
     def set_mode(self, mode: FlightMode) -> CommandResult:
         """MAV_CMD_DO_SET_MODE / SET_MODE."""
+        self._telemetry = None
         return self._autopilot.set_mode(mode)
 
     def takeoff(self, altitude_m: float | None = None) -> CommandResult:
         """MAV_CMD_NAV_TAKEOFF to ``altitude_m`` above home (None or NaN: MIS_TAKEOFF_ALT)."""
+        self._telemetry = None
         return self._autopilot.takeoff(altitude_m)
 
     def land(self) -> CommandResult:
         """MAV_CMD_NAV_LAND at the current position."""
+        self._telemetry = None
         return self._autopilot.land()
 
     def return_to_launch(self) -> CommandResult:
         """MAV_CMD_NAV_RETURN_TO_LAUNCH."""
+        self._telemetry = None
         return self._autopilot.return_to_launch()
 
     def inject_failure(self, unit: int, failure_type: int, instance: int) -> CommandResult:
@@ -188,6 +197,7 @@ class Vehicle:
             return CommandResult.UNSUPPORTED
         if not 0 <= instance <= ROTOR_COUNT:
             return CommandResult.DENIED
+        self._telemetry = None
         indices = range(ROTOR_COUNT) if instance == 0 else (instance - 1,)
         failed = failure_type == FAILURE_OFF
         for i in indices:
@@ -202,11 +212,13 @@ class Vehicle:
 
         thrust: normalised collective 0..1 (the endpoint passes -thrust_body[2] when mask bit 32 is set).
         """
+        self._telemetry = None
         self._autopilot.set_attitude_target(type_mask, tuple(q_wxyz), tuple(body_rates_frd_radps), thrust)
 
     def set_position_target_local_ned(self, type_mask: int, frame: int, position_ned_m, velocity_ned_mps,
                                       acceleration_ned_mps2, yaw_rad: float, yaw_rate_radps: float) -> bool:
         """SET_POSITION_TARGET_LOCAL_NED (MAV_FRAME_LOCAL_NED or BODY_NED); False if rejected."""
+        self._telemetry = None
         return self._autopilot.set_position_target_local_ned(
             type_mask, frame, tuple(position_ned_m), tuple(velocity_ned_mps), tuple(acceleration_ned_mps2),
             yaw_rad, yaw_rate_radps)
@@ -222,7 +234,12 @@ class Vehicle:
         return self._autopilot.pop_status_texts()
 
     def telemetry(self) -> Telemetry:
-        """A snapshot of the vehicle's state (estimate, truth, setpoints, motors, battery)."""
+        """A snapshot of the vehicle's state (estimate, truth, setpoints, motors, battery).
+
+        The same object is returned until the next step or input (it is immutable).
+        """
+        if self._telemetry is not None:
+            return self._telemetry
         ap, nav, phys, cfg = self._autopilot, self._nav, self._physics, self.config
         pos = nav.position_ned_m
         lat = cfg.home_lat_deg + math.degrees(pos[0] / EARTH_RADIUS_M)
@@ -236,7 +253,7 @@ class Vehicle:
         else:
             status = MAV_STATE_STANDBY
         valid = nav.local_position_valid
-        return Telemetry(
+        self._telemetry = Telemetry(
             time_us=self.time_us, armed=ap.armed, mode=ap.nav_mode, landed_state=ap.landed_state,
             system_status=status, failsafe=ap.failsafe,
             position_ned_m=pos, velocity_ned_mps=nav.velocity_ned_mps,
@@ -252,3 +269,4 @@ class Vehicle:
             thrust_setpoint=ap.thrust_sp, can_arm=ap.arming_check() is None,
             offboard_body_rates=ap.nav_mode == FlightMode.OFFBOARD and ap.offboard.kind == "rates",
         )
+        return self._telemetry

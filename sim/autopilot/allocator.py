@@ -16,6 +16,7 @@ from sim.physics.airframe import FLU_TO_FRD, ROTOR_COUNT, AirframeParams, alloca
 from sim.physics.rotation import Vec3
 
 MINIMUM_YAW_MARGIN = 0.15  # PX4: yaw may push the upper limit by 15 % before thrust gives way
+_NONE_SATURATED = (False, False, False)
 
 
 def normalised_mix(params: AirframeParams) -> np.ndarray:
@@ -46,6 +47,7 @@ class Allocator:
         self._roll = tuple(float(v) for v in mix[:, 1])
         self._pitch = tuple(float(v) for v in mix[:, 2])
         self._yaw = tuple(float(v) for v in mix[:, 3])
+        self._rows_tp = tuple(zip(self._thrust, self._roll, self._pitch, strict=True))
         # Effectiveness (pseudo-inverse of the mix): what torque a command vector delivers.
         eff = np.linalg.pinv(mix)
         self._eff_torque = tuple(tuple(float(v) for v in eff[k]) for k in (1, 2, 3))
@@ -57,15 +59,13 @@ class Allocator:
         """Allocate; returns (and keeps in ``commands``) the six motor commands, clipped to 0..1."""
         tx, ty, tz = torque
         tv, rv, pv, yv = self._thrust, self._roll, self._pitch, self._yaw
-        sp = [tv[i] * thrust + rv[i] * tx + pv[i] * ty for i in range(ROTOR_COUNT)]
+        sp = [t * thrust + r * tx + p * ty for t, r, p in self._rows_tp]
         # Fast path: nothing saturated (the common case) needs no desaturation and misses no torque.
-        if min(sp) >= 0.0 and max(sp) <= 1.0:
-            sp = [sp[i] + yv[i] * tz for i in range(ROTOR_COUNT)]
-            if min(sp) >= 0.0 and max(sp) <= 1.0:
-                self.commands = sp
-                self.saturation_positive = self.saturation_negative = (False, False, False)
-                return sp
-            sp = [sp[i] - yv[i] * tz for i in range(ROTOR_COUNT)]
+        full = [c + y * tz for c, y in zip(sp, yv, strict=True)]
+        if min(full) >= 0.0 and max(full) <= 1.0 and min(sp) >= 0.0 and max(sp) <= 1.0:
+            self.commands = full
+            self.saturation_positive = self.saturation_negative = _NONE_SATURATED
+            return full
         _desaturate(sp, tv, 1.0, reduce_only=True)
         _desaturate(sp, rv, 1.0, reduce_only=False)
         _desaturate(sp, pv, 1.0, reduce_only=False)
