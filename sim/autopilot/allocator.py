@@ -114,9 +114,10 @@ def _gain(sp: list[float], vec: tuple[float, ...], upper: float) -> float:
 
 
 def _desaturate(sp: list[float], vec: tuple[float, ...], upper: float, reduce_only: bool) -> None:
-    """PX4 ``desaturateActuators``: shift along vec, then half of the remaining correction.
+    """PX4 ``desaturateActuators``: shift along vec, then by half of the remaining correction.
 
-    reduce_only (for thrust): only a decrease is allowed, never an increase.
+    reduce_only (for thrust): the first shift may only decrease thrust; as in PX4, the half
+    second shift is not restricted.
     """
     k = _gain(sp, vec, upper)
     if reduce_only and k > 0.0:
@@ -124,7 +125,5 @@ def _desaturate(sp: list[float], vec: tuple[float, ...], upper: float, reduce_on
     for i in range(ROTOR_COUNT):
         sp[i] += k * vec[i]
     k = 0.5 * _gain(sp, vec, upper)
-    if reduce_only and k > 0.0:
-        return
     for i in range(ROTOR_COUNT):
         sp[i] += k * vec[i]
