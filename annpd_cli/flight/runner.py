@@ -21,6 +21,12 @@ from ..state import Estimate, Reference
 FAILURE_UNIT_SYSTEM_MOTOR = 101
 FAILURE_TYPE_OK = 0
 FAILURE_TYPE_OFF = 1
+# Ground contact at the end of the land phase: the reference and the estimate both within this
+# height of the ground (the altitude at mission start). From then on an attitude controller stops
+# flying and spools the thrust down, as PX4's own landing does once its land detector sees ground
+# contact; touchdown itself is the vehicle's word (EXTENDED_SYS_STATE ON_GROUND).
+GROUND_CONTACT_HEIGHT_M = 0.10
+SPOOL_DOWN_S = 1.0
 
 
 @dataclass(slots=True)
@@ -31,6 +37,7 @@ class RunnerState:
     started: bool = False
     t_s: float = -math.inf
     phase: int = 0
+    ground_contact: bool = False
     touched_down: bool = False
     geofence_breached: bool = False
     overran: bool = False
@@ -72,8 +79,9 @@ class MissionRunner:
         self._start_requested = False
         self._t0_s = 0.0
         self._events: list = []
-        self._hold_reference: Reference | None = None
         self._stream_idle = False
+        self._ground_contact_t_s = 0.0
+        self._last_thrust = 0.0
 
     # ---------------------------------------------------------------- control from the flight task
     def start_mission(self) -> None:
@@ -106,16 +114,19 @@ class MissionRunner:
             state.phase = self.plan.phase_at(t_s)
             self._check_progress(t_s, estimate, events)
         else:
-            reference = self._hold_reference or Reference(estimate.position_ned_m)
+            reference = Reference(estimate.position_ned_m)
             t_s = -math.inf
 
-        active = state.started and not state.touched_down and not self._stream_idle
-        if active:
+        flying = state.started and not self._stream_idle and not state.touched_down and (
+            not state.ground_contact or self.setpoint_kind == "position")
+        if flying:
             setpoint = self.controller.update(t_vehicle_s, reference, estimate)
             self._send(msg.time_boot_ms, setpoint, estimate)
+            if setpoint.thrust is not None:
+                self._last_thrust = setpoint.thrust
         else:
             setpoint = None
-            self._send_idle(msg.time_boot_ms, estimate, reference)
+            self._send_idle(msg.time_boot_ms, t_s, estimate, reference)
         if events:
             self.event_log.extend((t_s, token) for token in events)
         if self.log is not None:
@@ -147,8 +158,15 @@ class MissionRunner:
     def _check_progress(self, t_s: float, estimate: Estimate, tokens: list[str]) -> None:
         state = self.state
         plan = self.plan
-        if not state.touched_down and t_s >= plan.phases[-1].t_start_s and plan.phases[-1].type == "land" \
-                and self.link.status.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND:
+        landing = t_s >= plan.phases[-1].t_start_s and plan.phases[-1].type == "land"
+        if landing and not state.ground_contact:
+            ground_z = self.start_position_ned_m[2]
+            if (ground_z - plan.reference(t_s).position_ned_m[2] <= GROUND_CONTACT_HEIGHT_M
+                    and ground_z - estimate.position_ned_m[2] <= GROUND_CONTACT_HEIGHT_M):
+                state.ground_contact = True
+                self._ground_contact_t_s = t_s
+                tokens.append("ground_contact")
+        if landing and not state.touched_down and self.link.status.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND:
             state.touched_down = True
             tokens.append("touchdown")
         if self.geofence is not None and not state.geofence_breached and not self.geofence.contains(estimate.position_ned_m):
@@ -166,12 +184,16 @@ class MissionRunner:
             position = setpoint.position_ned_m if setpoint.position_ned_m is not None else estimate.position_ned_m
             self.link.send_position_target(time_boot_ms, position, setpoint.velocity_ned_mps, setpoint.yaw_rad)
 
-    def _send_idle(self, time_boot_ms: int, estimate: Estimate, reference: Reference) -> None:
+    def _send_idle(self, time_boot_ms: int, t_s: float, estimate: Estimate, reference: Reference) -> None:
+        """Not flying: before the mission, after ground contact or touchdown, or when told to stop."""
         if self.setpoint_kind == "position":
-            target = estimate.position_ned_m if self.state.touched_down else reference.position_ned_m
+            target = estimate.position_ned_m if self.state.touched_down or not self.state.started else reference.position_ned_m
             self.link.send_position_target(time_boot_ms, target, None, reference.yaw_rad)
-        else:
-            self.link.send_attitude_target(time_boot_ms, _level_q(reference.yaw_rad), 0.0)
+            return
+        thrust = 0.0
+        if self.state.ground_contact and not self.state.touched_down and not self._stream_idle:
+            thrust = self._last_thrust * max(0.0, 1.0 - (t_s - self._ground_contact_t_s) / SPOOL_DOWN_S)
+        self.link.send_attitude_target(time_boot_ms, _level_q(reference.yaw_rad), thrust)
 
     def _row(self, time_boot_ms: int, t_s: float, reference: Reference, estimate: Estimate, setpoint, event: str) -> list:
         rp, rv = reference.position_ned_m, reference.velocity_ned_mps
