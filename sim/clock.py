@@ -62,6 +62,7 @@ class Clock:
         self._lockstep = config.speed is None
         self._speed = 1.0 if config.speed is None else config.speed
         self.steps = 0                       #: physics steps taken since boot
+        self.fallbacks = 0                   #: lockstep waits that timed out into real time
         self._pacing = Pacing.BOOT if self._lockstep else Pacing.REALTIME
         self._anchor_wall_s = wall_s
         self._anchor_steps = 0
@@ -79,6 +80,11 @@ class Clock:
     def pending_sample_ms(self) -> int | None:
         """``time_boot_ms`` of the sample the vehicle is holding at (lockstep), else None."""
         return self._pending_sample_ms
+
+    @property
+    def running_free(self) -> bool:
+        """Lockstep between two samples: vehicle time runs as fast as it can, no wall-clock meaning."""
+        return self._pacing is Pacing.LOCKSTEP and self._pending_sample_ms is None
 
     # ---- inputs -----------------------------------------------------------------------------
 
@@ -113,6 +119,7 @@ class Clock:
                 and wall_s >= self._deadline_s):
             self._pacing = Pacing.REALTIME
             self._pending_sample_ms = None
+            self.fallbacks += 1
             self._anchor(wall_s)
         if self._pacing is Pacing.REALTIME:
             lag_steps = self._target_steps(wall_s) - self.steps

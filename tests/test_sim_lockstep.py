@@ -80,6 +80,7 @@ def test_fallback_to_real_time_after_half_a_second_and_reengage():
     assert clock.pacing is Pacing.LOCKSTEP
     clock.update(0.5)
     assert clock.pacing is Pacing.REALTIME and clock.pending_sample_ms is None
+    assert clock.fallbacks == 1
     # real time: 0.1 s of wall time allows 50 steps of 2 ms
     taken = 0
     while clock.may_step(0.6):
@@ -245,6 +246,7 @@ def fly_lockstep(seed: int) -> tuple[list[tuple], dict]:
         finally:
             conn.close()
     report["returncode"] = vehicle.returncode
+    report["exit_line"] = vehicle.stderr_text.strip().splitlines()[-1]
     return client.samples, report
 
 
@@ -254,11 +256,12 @@ def test_pymavlink_lockstep_flight_is_fast_and_deterministic():
     print(f"lockstep flight: {report_a['vehicle_s']:.1f} s of vehicle time at "
           f"{report_a['realtime_factor']:.1f}x / {report_b['realtime_factor']:.1f}x real time; {report_a}")
     for report in (report_a, report_b):
-        assert (report["offboard"], report["arm"], report["inject"], report["land"]) == (0, 0, 0, 0)
-        assert report["hold_z_m"] < -2.0
-        assert report["servo1_us"] == 0
-        assert report["returncode"] == 0
-        assert report["realtime_factor"] > 3.0
+        assert (report["offboard"], report["arm"], report["inject"], report["land"]) == (0, 0, 0, 0), report
+        assert report["hold_z_m"] < -2.0, report
+        assert report["servo1_us"] == 0, report
+        assert report["returncode"] == 0, report
+        assert "lockstep fallbacks 0;" in report["exit_line"], report   # the client never made it wait 0.5 s
+        assert report["realtime_factor"] > 3.0, report
     intervals = {b[0] - a[0] for a, b in zip(samples_a[1:], samples_a[2:])}
     assert intervals == {20}                       # 50 Hz samples after SET_MESSAGE_INTERVAL, none lost
     assert samples_a == samples_b                  # bit-identical LOCAL_POSITION_NED sequences

@@ -249,7 +249,7 @@ def test_garbage_is_counted_and_survived():
             sock.close()
             conn.close()
     assert v.returncode == 0
-    counters = dict(kv.split("=") for kv in v.stderr_text.strip().splitlines()[-1].split("; ")[1].split())
+    counters = dict(kv.split("=") for kv in v.stderr_text.strip().splitlines()[-1].split("; ")[-1].split())
     assert int(counters["malformed"]) >= 5
     assert int(counters["handler_errors"]) == 0
     assert math.isfinite(float(counters["sent"]))

@@ -35,22 +35,22 @@ def endpoint():
 
 def feed(endpoint, data: bytes) -> None:
     endpoint.handle_datagram(endpoint.links[0], data, DISCARD)
-    assert endpoint.counters.handler_errors == 0
+    assert endpoint.counters.handler_errors == 0, endpoint.last_handler_error
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.binary(max_size=300))
 def test_random_bytes(endpoint, data):
     feed(endpoint, data)
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(commands, st.lists(floats, min_size=7, max_size=7), st.sampled_from([0, 1, 2]), st.sampled_from([0, 1, 7]))
 def test_command_long_with_any_params(endpoint, command, params, target_system, target_component):
     feed(endpoint, SENDER.command_long_encode(target_system, target_component, command, 0, *params).pack(SENDER))
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=200, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.integers(0, 255), st.lists(floats, min_size=4, max_size=4), st.lists(floats, min_size=4, max_size=4))
 def test_setpoints_with_any_fields(endpoint, type_mask, q, rates_thrust):
     feed(endpoint, SENDER.set_attitude_target_encode(0, 1, 1, type_mask, q, *rates_thrust).pack(SENDER))
@@ -58,7 +58,7 @@ def test_setpoints_with_any_fields(endpoint, type_mask, q, rates_thrust):
         0, 1, 1, type_mask % 10, type_mask * 16, *(rates_thrust * 3)[:11]).pack(SENDER))
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=100, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.text(max_size=20), floats, st.integers(0, 10), st.integers(-2, 200))
 def test_param_messages_with_any_fields(endpoint, name, value, param_type, index):
     param_id = name.encode("utf-8", errors="replace")[:16]

@@ -155,6 +155,8 @@ class Endpoint:
 
     def __init__(self, vehicle: Vehicle, links: Sequence[LinkConfig], clock: Clock, sysid: int) -> None:
         self.counters = LinkCounters()
+        #: The message type and exception of the last handler that raised (for the exit report).
+        self.last_handler_error: str | None = None
         self._vehicle = vehicle
         self._clock = clock
         self._sysid = sysid
@@ -235,7 +237,10 @@ class Endpoint:
                 link.send(self._builders[msg_id](link.mav, telemetry))
                 if msg_id == ids.LOCAL_POSITION_NED and link is self._lockstep_link:
                     self._clock.on_sample(telemetry.time_us // 1000, time.monotonic())
-        self._flush()
+        # Between two lockstep samples nobody waits for a message before the next sample, so
+        # everything up to it leaves together (fewer system calls and client wake-ups).
+        if not self._clock.running_free:
+            self._flush()
 
     def _flush(self) -> None:
         for link in self.links:
@@ -412,8 +417,9 @@ class Endpoint:
                 continue
             try:
                 handler(link, msg)
-            except Exception:  # noqa: BLE001 - odd field content must not stop the vehicle
+            except Exception as exc:  # noqa: BLE001 - odd field content must not stop the vehicle
                 counters.handler_errors += 1
+                self.last_handler_error = f"{msg.get_type()}: {exc!r}"
         self._send_heartbeat_on_change()
         if booting and self._clock.pacing is not Pacing.BOOT:
             # The first client spoke: give it the t = 0 state now rather than at the next
@@ -474,7 +480,7 @@ class Endpoint:
         link.send(link.mav.command_ack_encode(command, result, 0, 0, sender_system, sender_component))
 
     def _cmd_arm_disarm(self, link: Link, p1: float, p2: float, *_: float) -> int:
-        forced = not px4.is_unset(p2) and round(p2) == ARM_FORCE_MAGIC
+        forced = math.isfinite(p2) and round(p2) == ARM_FORCE_MAGIC
         arm = round(p1) if math.isfinite(p1) else -1
         if arm == 1:
             return int(self._vehicle.arm(forced))
@@ -497,9 +503,9 @@ class Endpoint:
         return int(self._vehicle.set_mode(mode))
 
     def _cmd_takeoff(self, link: Link, *params: float) -> int:
-        # param7 is the takeoff altitude AMSL (MAV_CMD_NAV_TAKEOFF); NaN: MIS_TAKEOFF_ALT.
+        # param7 is the takeoff altitude AMSL (MAV_CMD_NAV_TAKEOFF); NaN (unset): MIS_TAKEOFF_ALT.
         altitude_amsl_m = params[6]
-        if px4.is_unset(altitude_amsl_m):
+        if not math.isfinite(altitude_amsl_m):
             return int(self._vehicle.takeoff(None))
         return int(self._vehicle.takeoff(altitude_amsl_m - self._vehicle.telemetry().home_alt_m))
 

@@ -162,8 +162,3 @@ def euler_from_quaternion(w: float, x: float, y: float, z: float) -> tuple[float
     pitch = math.asin(1.0 if sin_pitch > 1.0 else -1.0 if sin_pitch < -1.0 else sin_pitch)
     yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return roll, pitch, yaw
-
-
-def is_unset(param: float) -> bool:
-    """A COMMAND_LONG parameter MAVSDK left unset (it sends NaN for PX4)."""
-    return math.isnan(param)
