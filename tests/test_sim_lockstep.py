@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 
 import pytest
-from support_vehicle import mavlink, mavlink_client, say_hello, start_vehicle, wait_message
+from support_vehicle import drain, mavlink, mavlink_client, say_hello, start_vehicle, wait_message
 
 from sim.clock import Clock, ClockConfig, Pacing
 
@@ -265,3 +265,21 @@ def test_pymavlink_lockstep_flight_is_fast_and_deterministic():
     intervals = {b[0] - a[0] for a, b in zip(samples_a[1:], samples_a[2:])}
     assert intervals == {20}                       # 50 Hz samples after SET_MESSAGE_INTERVAL, none lost
     assert samples_a == samples_b                  # bit-identical LOCAL_POSITION_NED sequences
+
+
+def test_a_client_that_does_not_lockstep_flies_at_real_time():
+    with start_vehicle("--seed", "1", speed="max") as vehicle:
+        conn = mavlink_client(vehicle.offboard_port)
+        try:
+            say_hello(conn, vehicle.offboard_local_port)   # speaks, but never answers a sample
+            hello_s = time.monotonic()
+            assert wait_message(conn, "LOCAL_POSITION_NED", 2.0).time_boot_ms == 0
+            time.sleep(1.5)
+            drain(conn)
+            attitude = wait_message(conn, "ATTITUDE", 1.0)
+            elapsed_s = time.monotonic() - hello_s
+        finally:
+            conn.close()
+    # held 0.5 s at t = 0 for the sample, then real time
+    assert attitude.time_boot_ms / 1000.0 == pytest.approx(elapsed_s - 0.5, abs=0.25)
+    assert "lockstep fallbacks 1;" in vehicle.stderr_text
