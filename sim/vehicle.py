@@ -8,6 +8,7 @@ give a bit-identical trajectory.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -103,12 +104,11 @@ class Vehicle:
         self.airframe = AirframeParams()
         self.params = Parameters({"MPC_THR_HOVER": self.airframe.hover_thrust()})
         self._physics = Multirotor(self.airframe, config.mass_kg)
-        turbulence = config.turbulence if config.noise else "none"
-        self._wind = WindModel(
-            WindParams(config.wind_speed_mps, config.wind_from_deg, turbulence, config.gust_start_s,
-                       config.gust_duration_s, config.gust_speed_mps),
-            config.seed,
-        )
+        wind = WindParams(config.wind_speed_mps, config.wind_from_deg, config.turbulence, config.gust_start_s,
+                          config.gust_duration_s, config.gust_speed_mps)
+        if not config.noise:
+            wind = dataclasses.replace(wind, turbulence="none")
+        self._wind = WindModel(wind, config.seed)
         self._physics.set_wind(self._wind.wind_ned_mps)
         self._nav = NavigationEstimator(SensorParams(), config.seed, self.PHYSICS_DT_S, config.noise)
         self._autopilot = Autopilot(self.params, self.airframe, self.PHYSICS_DT_S)

@@ -70,6 +70,34 @@ def test_hold_keeps_position_in_a_5_mps_mean_wind(turbulence):
         assert worst_m < 1.0, f"worst {worst_m:.3f} m"
 
 
+def test_offboard_velocity_dash_approaches_20_mps_within_the_tilt_limit():
+    """PID_FCU's cascade on a 25 m/s velocity setpoint: limited to MPC_XY_VEL_MAX = 20 m/s and
+    MPC_TILTMAX_AIR = 50°. It settles a little below 20 m/s, as PX4 does: at speed the tilted rotors'
+    drag lifts the vehicle, the z loop lowers the collective, and PX4's xy anti-windup (which
+    assumes hover thrust) then bleeds the velocity integrator (the paper's PID_FCU peaked at 18.8)."""
+    v = hovering(VehicleConfig(seed=8, noise=False), altitude_m=5.0)
+    velocity_mask = 0b110111000111
+    worst_tilt = 0.0
+    speeds = []
+
+    def send(veh):
+        nonlocal worst_tilt
+        if veh.time_us % 20000 == 0:
+            veh.set_position_target_local_ned(velocity_mask, 1, (0, 0, 0), (25.0, 0.0, 0.0), (0, 0, 0), 0.0, 0.0)
+            t = veh.telemetry()
+            roll, pitch, _ = q_to_euler(t.true_attitude_q_wxyz)
+            worst_tilt = max(worst_tilt, math.degrees(math.hypot(roll, pitch)))
+            speeds.append(t.true_velocity_ned_mps[0])
+
+    send(v)
+    assert v.set_mode(FlightMode.OFFBOARD) == CommandResult.ACCEPTED
+    run(v, 15.0, send)
+    print(f"velocity dash: {speeds[-1]:.2f} m/s after 15 s, worst tilt {worst_tilt:.1f}°")
+    assert 19.0 < speeds[-1] < 20.0 and max(speeds) < 20.05
+    assert worst_tilt <= 50.5
+    assert abs(v.telemetry().true_position_ned_m[2] + 5.0) < 1.0
+
+
 def test_offboard_loss_triggers_the_failsafe_within_timeout():
     v = Vehicle(VehicleConfig(seed=2, noise=False))
     hover = v.params.get("MPC_THR_HOVER")
