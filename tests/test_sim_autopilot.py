@@ -132,7 +132,10 @@ def test_offboard_loss_triggers_the_failsafe_within_timeout():
     assert v.telemetry().velocity_ned_mps == pytest.approx((0.0, 0.0, 0.0), abs=0.2)
 
 
-@pytest.mark.parametrize("action, mode", [(4, FlightMode.AUTO_LAND), (5, FlightMode.AUTO_LOITER), (7, None)])
+@pytest.mark.parametrize("action, mode", [
+    (1, FlightMode.ALTCTL), (2, FlightMode.STABILIZED), (3, FlightMode.AUTO_RTL), (4, FlightMode.AUTO_LAND),
+    (5, FlightMode.AUTO_LOITER), (6, None), (7, None),
+])
 def test_offboard_loss_action_follows_com_obl_rc_act(action, mode):
     v = Vehicle(VehicleConfig(seed=2, noise=False))
     assert v.params.set("COM_OBL_RC_ACT", action)

@@ -298,12 +298,14 @@ class Autopilot:
         """MAV_CMD_NAV_TAKEOFF: AUTO.TAKEOFF to ``altitude_m`` above home (None: MIS_TAKEOFF_ALT)."""
         alt = self.params.get("MIS_TAKEOFF_ALT") if altitude_m is None or not math.isfinite(altitude_m) else altitude_m
         previous = self._takeoff_alt_m
+        already_taking_off = self.nav_mode == FlightMode.AUTO_TAKEOFF
         self._takeoff_alt_m = float(alt)
         result = self.set_mode(FlightMode.AUTO_TAKEOFF)
         if result != CommandResult.ACCEPTED:
             self._takeoff_alt_m = previous
             return CommandResult.TEMPORARILY_REJECTED
-        self._enter_mode(FlightMode.AUTO_TAKEOFF)
+        if already_taking_off:
+            self._enter_mode(FlightMode.AUTO_TAKEOFF)  # a new target restarts the climb from here
         return result
 
     def land(self) -> CommandResult:
