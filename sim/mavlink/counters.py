@@ -6,7 +6,7 @@ from dataclasses import dataclass, fields
 
 
 @dataclass
-class LinkCounters:
+class EndpointCounters:
     """Counts of one endpoint (both links together). Every dropped input lands in exactly one of
     ``malformed``, ``unknown``, ``off_target`` or ``rejected``; nothing raised on the receive path."""
 

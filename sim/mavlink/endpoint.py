@@ -28,7 +28,7 @@ from sim.autopilot.modes import CommandResult, FlightMode  # noqa: E402
 from sim.clock import Clock, Pacing  # noqa: E402
 from sim.mavlink import px4  # noqa: E402
 from sim.mavlink import streams as ids  # noqa: E402
-from sim.mavlink.counters import LinkCounters  # noqa: E402
+from sim.mavlink.counters import EndpointCounters  # noqa: E402
 from sim.mavlink.streams import StreamSchedule  # noqa: E402
 
 if TYPE_CHECKING:
@@ -36,7 +36,6 @@ if TYPE_CHECKING:
 
 COMPONENT_ID = 1                    # MAV_COMP_ID_AUTOPILOT1
 ARM_FORCE_MAGIC = 21196             # MAV_CMD_COMPONENT_ARM_DISARM param2 that forces
-FAILURE_UNIT_SYSTEM_MOTOR = 101
 MOTOR_COUNT = 6
 # Motor outputs as PX4 gz SITL's ESC outputs (SIM_GZ_EC_DIS = 0, SIM_GZ_EC_MAX = 1000): command
 # 0..1 → 0..1000 in SERVO_OUTPUT_RAW and ACTUATOR_OUTPUT_STATUS; a stopped or disarmed rotor reads 0.
@@ -72,7 +71,7 @@ class Link:
 
     __slots__ = ("name", "sock", "remote", "mav", "schedule", "_counters", "_queue", "_queued_bytes")
 
-    def __init__(self, config: LinkConfig, sysid: int, step_us: int, counters: LinkCounters) -> None:
+    def __init__(self, config: LinkConfig, sysid: int, step_us: int, counters: EndpointCounters) -> None:
         self.name = config.name
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setblocking(False)
@@ -128,6 +127,8 @@ def _thrust_body_z(msg: mavlink.MAVLink_message) -> float:
     dialect of pymavlink 2.4.50 predates the field. MAVLink 2 drops trailing zero bytes, so a
     missing tail reads 0."""
     frame = msg.get_msgbuf()
+    if frame[0] != mavlink.PROTOCOL_MARKER_V2:
+        return 0.0   # MAVLink 1 has no extension fields
     payload = bytes(frame[_V2_HEADER_BYTES:_V2_HEADER_BYTES + frame[1]])
     tail = payload[_ATTITUDE_TARGET_BASE_BYTES:_ATTITUDE_TARGET_BASE_BYTES + 12].ljust(12, b"\0")
     return _THRUST_BODY.unpack(tail)[2]
@@ -154,7 +155,7 @@ class Endpoint:
     """
 
     def __init__(self, vehicle: Vehicle, links: Sequence[LinkConfig], clock: Clock, sysid: int) -> None:
-        self.counters = LinkCounters()
+        self.counters = EndpointCounters()
         #: The message type and exception of the last handler that raised (for the exit report).
         self.last_handler_error: str | None = None
         self._vehicle = vehicle
