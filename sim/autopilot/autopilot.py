@@ -144,7 +144,7 @@ class Autopilot:
         # Mode-entry captures and navigator state.
         self._hold_pos: Vec3 = (0.0, 0.0, 0.0)
         self._hold_yaw = 0.0
-        self._takeoff_alt_m = float(params.get("MIS_TAKEOFF_ALT"))
+        self._takeoff_alt_m = float(params.get("MIS_TAKEOFF_ALT"))  # target of the current AUTO.TAKEOFF
         self._takeoff_z_sp = 0.0
         self._rtl_phase = "climb"
         self._rtl_sp_xy = (0.0, 0.0)
@@ -277,7 +277,18 @@ class Autopilot:
         self._changed()
 
     def set_mode(self, mode: FlightMode) -> CommandResult:
-        """MAV_CMD_DO_SET_MODE: always accepted disarmed; armed, the mode must be able to run."""
+        """MAV_CMD_DO_SET_MODE: always accepted disarmed; armed, the mode must be able to run.
+
+        AUTO.TAKEOFF selected this way climbs to MIS_TAKEOFF_ALT.
+        """
+        return self._change_mode(mode, None)
+
+    def takeoff(self, altitude_m: float | None = None) -> CommandResult:
+        """MAV_CMD_NAV_TAKEOFF: AUTO.TAKEOFF to ``altitude_m`` above home (None or NaN: MIS_TAKEOFF_ALT)."""
+        result = self._change_mode(FlightMode.AUTO_TAKEOFF, altitude_m)
+        return CommandResult.ACCEPTED if result == CommandResult.ACCEPTED else CommandResult.TEMPORARILY_REJECTED
+
+    def _change_mode(self, mode: FlightMode, takeoff_alt_m: float | None) -> CommandResult:
         if mode not in _SUPPORTED_MODES:
             self.status_text(SEVERITY_CRITICAL, f"Mode {mode.px4_name} not supported")
             return CommandResult.UNSUPPORTED
@@ -288,25 +299,14 @@ class Autopilot:
                 return CommandResult.TEMPORARILY_REJECTED
         self.user_mode = mode
         self.failsafe = False
-        if mode != self.nav_mode:
+        if mode == FlightMode.AUTO_TAKEOFF:
+            use_param = takeoff_alt_m is None or not math.isfinite(takeoff_alt_m)
+            self._takeoff_alt_m = float(self.params.get("MIS_TAKEOFF_ALT") if use_param else takeoff_alt_m)
+        if mode != self.nav_mode or mode == FlightMode.AUTO_TAKEOFF:  # a takeoff restarts from here
             self.nav_mode = mode
             self._enter_mode(mode)
         self._changed()
         return CommandResult.ACCEPTED
-
-    def takeoff(self, altitude_m: float | None = None) -> CommandResult:
-        """MAV_CMD_NAV_TAKEOFF: AUTO.TAKEOFF to ``altitude_m`` above home (None: MIS_TAKEOFF_ALT)."""
-        alt = self.params.get("MIS_TAKEOFF_ALT") if altitude_m is None or not math.isfinite(altitude_m) else altitude_m
-        previous = self._takeoff_alt_m
-        already_taking_off = self.nav_mode == FlightMode.AUTO_TAKEOFF
-        self._takeoff_alt_m = float(alt)
-        result = self.set_mode(FlightMode.AUTO_TAKEOFF)
-        if result != CommandResult.ACCEPTED:
-            self._takeoff_alt_m = previous
-            return CommandResult.TEMPORARILY_REJECTED
-        if already_taking_off:
-            self._enter_mode(FlightMode.AUTO_TAKEOFF)  # a new target restarts the climb from here
-        return result
 
     def land(self) -> CommandResult:
         """MAV_CMD_NAV_LAND: AUTO.LAND at the current position."""
