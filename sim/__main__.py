@@ -155,12 +155,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         endpoint.close()
     wall_s = time.monotonic() - wall_start_s
     vehicle_s = vehicle.time_us / 1e6
+    if endpoint.last_handler_error is not None:
+        print(f"sim: last handler error: {endpoint.last_handler_error}", file=sys.stderr, flush=True)
     print(f"sim: stopped at vehicle t={vehicle_s:.3f} s after {wall_s:.3f} s wall "
           f"({vehicle_s / wall_s if wall_s > 0 else 0.0:.1f}x), lockstep fallbacks {clock.fallbacks}; "
           f"{endpoint.counters.summary()}",
           file=sys.stderr, flush=True)
-    if endpoint.last_handler_error is not None:
-        print(f"sim: last handler error: {endpoint.last_handler_error}", file=sys.stderr, flush=True)
     return 0
 
 
