@@ -276,3 +276,19 @@ def test_each_link_answers_whoever_last_sent_to_it(vehicle):
         assert {"HEARTBEAT", "ATTITUDE"} <= streamed   # the GCS link now streams to this socket
     finally:
         sock.close()
+
+
+def test_ftp_is_answered_as_an_empty_file_system(vehicle, conn):
+    path = b"@PARAM/param.pck"                                 # what QGC asks PX4 for first
+    open_ro = bytearray(251)
+    struct.pack_into("<HBBB", open_ro, 0, 7, 0, 4, len(path))  # seq 7, session 0, OpenFileRO
+    open_ro[12:12 + len(path)] = path
+    conn.mav.file_transfer_protocol_send(0, vehicle.sysid, 1, open_ro)
+    reply = wait_message(conn, "FILE_TRANSFER_PROTOCOL", 1.0)
+    seq, _, opcode, size, req_opcode = struct.unpack_from("<HBBBB", bytes(reply.payload))
+    assert (seq, opcode, size, req_opcode, reply.payload[12]) == (8, 129, 1, 4, 10)   # NAK FileNotFound
+    reset = bytearray(251)
+    struct.pack_into("<HBB", reset, 0, 9, 0, 2)
+    conn.mav.file_transfer_protocol_send(0, vehicle.sysid, 1, reset)
+    reply = wait_message(conn, "FILE_TRANSFER_PROTOCOL", 1.0)
+    assert struct.unpack_from("<HBB", bytes(reply.payload)) == (10, 0, 128)          # ACK

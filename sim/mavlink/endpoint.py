@@ -48,6 +48,16 @@ _NAN = float("nan")
 _V2_HEADER_BYTES = 10
 _ATTITUDE_TARGET_BASE_BYTES = 39    # SET_ATTITUDE_TARGET payload before the thrust_body extension
 _THRUST_BODY = struct.Struct("<3f")
+# MAVLink FTP (FILE_TRANSFER_PROTOCOL payload, mavlink.io/en/services/ftp.html)
+FTP_TERMINATE_SESSION = 1
+FTP_RESET_SESSIONS = 2
+FTP_ACK = 128
+FTP_NAK = 129
+FTP_ERR_FILE_NOT_FOUND = 10
+_FTP_PAYLOAD_BYTES = 251
+_FTP_DATA_OFFSET = 12
+_FTP_HEADER = struct.Struct("<HBB")          # seq_number, session, opcode
+_FTP_REPLY = struct.Struct("<HBBBB")         # seq_number, session, opcode, size, req_opcode
 
 
 @dataclass(frozen=True)
@@ -197,6 +207,7 @@ class Endpoint:
             mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: self._on_mission_request_list,
             mavlink.MAVLINK_MSG_ID_PING: self._on_ping,
             mavlink.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
+            mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_file_transfer_protocol,
         }
         self._commands: dict[int, Callable[[Link, float, float, float, float, float, float, float], int]] = {
             mavlink.MAV_CMD_COMPONENT_ARM_DISARM: self._cmd_arm_disarm,
@@ -676,6 +687,24 @@ class Endpoint:
             self.counters.ignored += 1
             return
         link.send(link.mav.timesync_encode(self._vehicle.time_us * 1000, msg.ts1))
+        self.counters.handled += 1
+
+    def _on_file_transfer_protocol(self, link: Link, msg: mavlink.MAVLink_message) -> None:
+        # AUTOPILOT_VERSION announces FTP as PX4 does, so QGC and MAVProxy try it first (parameters,
+        # component metadata). The vehicle has no files: it answers as an empty file system would,
+        # so they fall back to the parameter protocol at once instead of after their timeouts.
+        if msg.target_system != self._sysid or msg.target_component not in (0, COMPONENT_ID):
+            self.counters.off_target += 1
+            return
+        request = bytes(msg.payload)
+        seq, session, opcode = _FTP_HEADER.unpack_from(request)
+        reply = bytearray(_FTP_PAYLOAD_BYTES)
+        if opcode in (FTP_TERMINATE_SESSION, FTP_RESET_SESSIONS):
+            _FTP_REPLY.pack_into(reply, 0, (seq + 1) & 0xFFFF, session, FTP_ACK, 0, opcode)
+        else:
+            _FTP_REPLY.pack_into(reply, 0, (seq + 1) & 0xFFFF, session, FTP_NAK, 1, opcode)
+            reply[_FTP_DATA_OFFSET] = FTP_ERR_FILE_NOT_FOUND
+        link.send(link.mav.file_transfer_protocol_encode(0, msg.get_srcSystem(), msg.get_srcComponent(), reply))
         self.counters.handled += 1
 
     # ---- lifetime ---------------------------------------------------------------------------
