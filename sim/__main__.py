@@ -11,10 +11,12 @@ import signal
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 from sim.clock import Clock, ClockConfig
 from sim.mavlink import streams
 from sim.mavlink.endpoint import Endpoint, LinkConfig
+from sim.mavlink.signing import SigningKeyError, load_key
 from sim.vehicle import Vehicle, VehicleConfig
 
 # PX4 SITL ports for instance N (ROMFS/px4fmu_common/init.d-posix/px4-rc.mavlink).
@@ -91,6 +93,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="UDP port the ground-station link binds (0: the OS chooses); default 18570 + N")
     parser.add_argument("--no-noise", action="store_true",
                         help="analytic runs: no turbulence, GPS/IMU noise or estimator lag")
+    parser.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
+                        help="MAVLink 2 signing key file (32 bytes, 64 hex digits, or a passphrase "
+                             "hashed with SHA-256 as MAVProxy does): sign everything sent and drop "
+                             "what is not signed with it (HEARTBEAT excepted, as PX4)")
     return parser
 
 
@@ -126,6 +132,11 @@ class _StopFlag:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the vehicle until SIGINT/SIGTERM; returns the exit status (0)."""
     args = build_parser().parse_args(argv)
+    try:
+        signing_key = None if args.signing_key is None else load_key(args.signing_key)
+    except SigningKeyError as exc:
+        print(f"sim: {exc}", file=sys.stderr)
+        return 2
     stop = _StopFlag()
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
@@ -138,7 +149,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     offboard, gcs = link_configs(args)
     clock = Clock(ClockConfig(speed=args.speed, step_s=vehicle.PHYSICS_DT_S), time.monotonic())
     try:
-        endpoint = Endpoint(vehicle, (offboard, gcs), clock, sysid)
+        endpoint = Endpoint(vehicle, (offboard, gcs), clock, sysid, signing_key)
     except OSError as exc:
         print(f"sim: cannot bind: {exc}", file=sys.stderr)
         return 1

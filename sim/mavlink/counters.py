@@ -8,13 +8,15 @@ from dataclasses import dataclass, fields
 @dataclass
 class EndpointCounters:
     """Counts of one endpoint (both links together). Every dropped input lands in exactly one of
-    ``malformed``, ``unknown``, ``off_target`` or ``rejected``; nothing raised on the receive path."""
+    ``malformed``, ``bad_signature``, ``unknown``, ``off_target`` or ``rejected``; nothing raised
+    on the receive path."""
 
     datagrams: int = 0       #: UDP datagrams received
     messages: int = 0        #: valid MAVLink messages decoded
     handled: int = 0         #: messages acted upon (commands, setpoints, params, pings, ...)
     ignored: int = 0         #: valid messages the vehicle has no use for (a GCS HEARTBEAT, ...)
     malformed: int = 0       #: bytes that are no MAVLink (bad prefix, CRC, length, truncation)
+    bad_signature: int = 0   #: unsigned or wrongly signed while signing is required (--signing-key)
     unknown: int = 0         #: well-framed messages of an id the common dialect does not know
     off_target: int = 0      #: addressed to another system/component, or from the vehicle's own id
     rejected: int = 0        #: addressed to us but unusable (unknown parameter, bad frame, ...)

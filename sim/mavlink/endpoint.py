@@ -29,6 +29,7 @@ from sim.clock import Clock, Pacing  # noqa: E402
 from sim.mavlink import px4  # noqa: E402
 from sim.mavlink import streams as ids  # noqa: E402
 from sim.mavlink.counters import EndpointCounters  # noqa: E402
+from sim.mavlink.signing import enable_signing, timestamp_from_unix  # noqa: E402
 from sim.mavlink.streams import StreamSchedule  # noqa: E402
 
 if TYPE_CHECKING:
@@ -160,11 +161,13 @@ class Endpoint:
 
     ``vehicle``: the facade; ``links``: link configurations (the first is the offboard link, the
     only one whose LOCAL_POSITION_NED samples and setpoints drive the lockstep ``clock``);
-    ``sysid``: MAV_SYS_ID. Call :meth:`publish` after every physics step, :meth:`poll` to receive,
-    :meth:`repeat` when the clock asks for it.
+    ``sysid``: MAV_SYS_ID; ``signing_key``: 32 bytes to sign and require MAVLink 2 signatures on
+    every link, None for none. Call :meth:`publish` after every physics step, :meth:`poll` to
+    receive, :meth:`repeat` when the clock asks for it.
     """
 
-    def __init__(self, vehicle: Vehicle, links: Sequence[LinkConfig], clock: Clock, sysid: int) -> None:
+    def __init__(self, vehicle: Vehicle, links: Sequence[LinkConfig], clock: Clock, sysid: int,
+                 signing_key: bytes | None = None) -> None:
         self.counters = EndpointCounters()
         #: The message type and exception of the last handler that raised (for the exit report).
         self.last_handler_error: str | None = None
@@ -173,6 +176,10 @@ class Endpoint:
         self._sysid = sysid
         self._step_us = int(round(vehicle.PHYSICS_DT_S * 1e6))
         self.links: tuple[Link, ...] = tuple(Link(c, sysid, self._step_us, self.counters) for c in links)
+        if signing_key is not None:
+            timestamp = timestamp_from_unix(time.time())
+            for link_id, link in enumerate(self.links):
+                enable_signing(link.mav, signing_key, link_id, timestamp)
         self._lockstep_link = self.links[0]
         self._sockets = [link.sock for link in self.links]
         self._link_of_fd = {link.sock.fileno(): link for link in self.links}
@@ -414,7 +421,10 @@ class Endpoint:
         for msg in msgs:
             msg_id = msg.get_msgId()
             if msg_id == mavlink.MAVLINK_MSG_ID_BAD_DATA:
-                counters.malformed += 1
+                if msg.reason == "Invalid signature":
+                    counters.bad_signature += 1
+                else:
+                    counters.malformed += 1
                 continue
             if isinstance(msg, mavlink.MAVLink_unknown):
                 counters.unknown += 1

@@ -1,0 +1,62 @@
+"""MAVLink 2 signing of the vehicle's links (``python -m sim --signing-key FILE``).
+
+As PX4 once a key is provisioned (``mavlink_sign_control.cpp``, 2026 main): every outgoing frame
+is signed, and incoming frames that are unsigned or signed with another key are dropped, except
+the few message types PX4 always accepts. ``annpd_cli`` reads key files the same way (the
+packages never import each other, so the few lines of the file format live in both).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from pathlib import Path
+
+KEY_BYTES = 32
+SIGNING_EPOCH_UNIX_S = 1420070400     # signing timestamps count 10 µs ticks since 2015-01-01 UTC
+#: HEARTBEAT, RADIO_STATUS, ADSB_VEHICLE, COLLISION: accepted unsigned (PX4's allowlist).
+UNSIGNED_ALLOWED_IDS = frozenset({0, 109, 246, 247})
+_HEX_KEY = re.compile(rb"\s*([0-9a-fA-F]{64})\s*")
+
+
+class SigningKeyError(ValueError):
+    """The key file is missing, empty or unreadable; the message names the file."""
+
+
+def load_key(path: Path | str) -> bytes:
+    """The 32-byte secret key in ``path``: 32 raw bytes, 64 hex digits, or else a passphrase
+    hashed with SHA-256 as MAVProxy's ``signing setup`` does."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise SigningKeyError(f"{path}: cannot read signing key: {exc.strerror}") from None
+    if len(data) == KEY_BYTES:
+        return data
+    match = _HEX_KEY.fullmatch(data)
+    if match:
+        return bytes.fromhex(match.group(1).decode())
+    passphrase = data.strip()
+    if not passphrase:
+        raise SigningKeyError(f"{path}: empty signing key file")
+    return hashlib.sha256(passphrase).digest()
+
+
+def timestamp_from_unix(unix_s: float) -> int:
+    """The signing timestamp (10 µs ticks since 2015-01-01) at Unix time ``unix_s``."""
+    return int(max(0.0, unix_s - SIGNING_EPOCH_UNIX_S) * 100_000)
+
+
+def _allow_unsigned(mav: object, msg_id: int) -> bool:
+    return msg_id in UNSIGNED_ALLOWED_IDS
+
+
+def enable_signing(mav, key: bytes, link_id: int, timestamp: int) -> None:
+    """Sign everything ``mav`` (a pymavlink ``MAVLink``) packs from now on with ``key`` and make
+    its parser refuse frames without a valid signature (they become BAD_DATA "Invalid signature")."""
+    signing = mav.signing
+    signing.secret_key = key
+    signing.link_id = link_id
+    signing.timestamp = timestamp
+    signing.sign_outgoing = True
+    signing.allow_unsigned_callback = _allow_unsigned
