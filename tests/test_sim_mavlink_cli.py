@@ -40,7 +40,7 @@ def test_help_documents_every_option():
     assert out.returncode == 0
     for option in ("--speed", "--seed", "--instance", "--wind-mps", "--wind-from-deg", "--turbulence",
                    "--mass-kg", "--offboard-port", "--offboard-local-port", "--gcs-port", "--gcs-local-port",
-                   "--no-noise"):
+                   "--no-noise", "--signing-key"):
         assert option in out.stdout
 
 
