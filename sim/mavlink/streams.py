@@ -121,8 +121,8 @@ class StreamSchedule:
         return due
 
     def mark_sent(self, msg_id: int, step: int) -> None:
-        """Record an out-of-schedule send of a stream (e.g. the boot beacon, an immediate
-        HEARTBEAT) so its next regular send is one interval later."""
+        """Record an out-of-schedule send of a stream (the immediate HEARTBEAT of a state change)
+        so its next regular send is one interval later."""
         if msg_id in self._next_due:
             self._next_due[msg_id] = step + self._interval[msg_id]
             self._last_sent[msg_id] = step
