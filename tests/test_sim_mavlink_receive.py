@@ -25,8 +25,12 @@ commands = st.sampled_from([20, 21, 22, 176, 400, 410, 420, 511, 512, 519, 520, 
 
 
 @pytest.fixture(scope="module")
-def endpoint():
-    vehicle = Vehicle(VehicleConfig(seed=3, noise=False))
+def vehicle():
+    return Vehicle(VehicleConfig(seed=3, noise=False))
+
+
+@pytest.fixture(scope="module")
+def endpoint(vehicle):
     clock = Clock(ClockConfig(speed=1.0), time.monotonic())
     ep = Endpoint(vehicle, (LinkConfig("offboard", 0, 9, streams.ONBOARD_RATES_HZ),
                             LinkConfig("gcs", 0, 9, streams.GCS_RATES_HZ)), clock, 1)
@@ -67,8 +71,7 @@ def test_param_messages_with_any_fields(endpoint, name, value, param_type, index
     feed(endpoint, SENDER.param_request_read_encode(1, 1, param_id, index).pack(SENDER))
 
 
-def test_vehicle_still_flies_after_the_fuzz(endpoint):
-    vehicle = endpoint._vehicle
+def test_vehicle_still_flies_after_the_fuzz(vehicle, endpoint):
     for _ in range(500):
         vehicle.step()
         endpoint.publish()
