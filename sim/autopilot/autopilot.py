@@ -13,6 +13,13 @@ Offboard-loss actions (COM_OBL_RC_ACT): 0 → POSCTL (hold position), 1 → ALTC
 3 → AUTO.RTL, 4 → AUTO.LAND, 5 → AUTO.LOITER, 6 (terminate) and 7 → disarm at once (the vehicle
 falls). The fallback is latched until the user selects a mode again (or disarms).
 
+Simplifications against PX4, by design: hold modes keep the position and heading of the moment
+they are entered (no braking curve); AUTO.LAND descends at MPC_LAND_SPEED from any height (PX4
+descends faster above MPC_LAND_ALT1); AUTO.RTL climbs to RTL_RETURN_ALT, flies home at
+MPC_XY_CRUISE and lands there (no RTL_DESCEND_ALT stage); AUTO.TAKEOFF climbs at MPC_TKO_SPEED and
+then switches to AUTO.LOITER as PX4 does; setpoints reach the position controller unsmoothed (no
+jerk-limited trajectory generator, as for offboard setpoints on PX4); no hover-thrust estimator.
+
 Loop rates (with the vehicle's 2 ms steps): rate control and allocation 500 Hz, attitude control
 250 Hz, navigator and position control 100 Hz, land detector and commander timers 50 Hz.
 """
