@@ -95,7 +95,7 @@ class Vehicle:
     """The built-in Y6 hexacopter with its PX4-like autopilot (see module docstring)."""
 
     PHYSICS_DT_S: float = 0.002  # fixed 500 Hz
-    _STEP_US = 2000
+    _STEP_US = round(PHYSICS_DT_S * 1e6)
     _WIND_EVERY = 10  # turbulence filters at 50 Hz
     _BATTERY_EVERY = 50  # battery at 10 Hz
 
