@@ -23,10 +23,10 @@ DT_S = 0.002
 
 
 def _spin_to(body: Multirotor, commands: list[float], seconds: float = 0.5) -> None:
-    """Let the motor lag settle on fixed commands while the body is held (state reset each step)."""
+    """Let the motor lag settle on fixed commands without moving the body."""
     body.set_motor_commands(commands)
     for _ in range(int(seconds / DT_S)):
-        body._update_motors(DT_S)
+        body.update_rotors(DT_S)
 
 
 def test_hover_thrust_is_weight_at_published_mpc_thr_hover():
@@ -241,15 +241,10 @@ def test_500_hz_integrator_tracks_a_fine_rk4_reference():
         commands = [hover + 0.1 + 0.08 * phase * c for c in (1, 1, -1, -1, 0.3, -0.3)]
         for body in (fast, ref):
             body.set_motor_commands(commands)
-            body._update_motors(DT_S)
+            body.update_rotors(DT_S)
         wrench = ref.wrench()
         _rk4_reference(ref, wrench, DT_S, substeps=20)
-        # The fast path: the production step without its motor update (speeds already advanced).
-        speeds = list(fast.rotor_speed_radps)
-        fast._update_motors = lambda dt_s: None  # noqa: E731 - freeze the lag already applied
-        fast.update(DT_S)
-        fast.rotor_speed_radps = speeds
-        del fast._update_motors
+        fast.integrate_body(DT_S)  # the production integrator on the same rotor speeds
         err = np.linalg.norm(np.subtract(fast.position_ned_m, ref.position_ned_m))
         dq = abs(float(np.dot(fast.attitude_q, ref.attitude_q)))
         max_pos_err = max(max_pos_err, err)

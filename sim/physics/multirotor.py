@@ -131,7 +131,7 @@ class Multirotor:
         )
         return acc, ang
 
-    def _update_motors(self, dt_s: float) -> None:
+    def update_rotors(self, dt_s: float) -> None:
         """Exact first-order lag of each rotor speed towards its commanded speed over dt_s."""
         if dt_s != self._lag_dt_s:
             self._lag_dt_s = dt_s
@@ -149,8 +149,12 @@ class Multirotor:
             speed[i] = current + (target - current) * (a_up if target > current else a_down)
 
     def update(self, dt_s: float) -> None:
-        """Advance the physics by dt_s seconds."""
-        self._update_motors(dt_s)
+        """Advance the physics by dt_s seconds: rotor speeds, then the rigid body."""
+        self.update_rotors(dt_s)
+        self.integrate_body(dt_s)
+
+    def integrate_body(self, dt_s: float) -> None:
+        """Advance the rigid body by dt_s with the rotor speeds held, then apply ground contact."""
         wrench = self.wrench()
         v0 = self.velocity_ned_mps
         q = self.attitude_q
