@@ -136,7 +136,8 @@ class PositionControl:
         vel_err[0] -= arw * (acc_sp[0] - lim_x)
         vel_err[1] -= arw * (acc_sp[1] - lim_y)
         for i in range(3):
-            vel_int[i] += vel_err[i] * g.vel_i[i] * dt_s
+            if not math.isnan(vel_sp[i]):  # PX4: a NaN velocity error integrates nothing
+                vel_int[i] += vel_err[i] * g.vel_i[i] * dt_s
         self.thrust_sp = (thr[0], thr[1], thr[2])
         self.vel_sp = (vel_sp[0], vel_sp[1], vel_sp[2])
         self.acc_sp = (acc_sp[0], acc_sp[1], acc_sp[2])
