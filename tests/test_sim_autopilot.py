@@ -302,3 +302,32 @@ def test_return_to_launch_comes_home_and_lands():
     t = v.telemetry()
     assert horizontal_error_m(v, (0.0, 0.0)) < 0.5
     assert t.landed_state == LandedState.ON_GROUND and not t.armed
+
+
+def test_control_building_blocks_follow_px4_conventions():
+    from sim.autopilot.attitude_control import AttitudeControl, AttitudeGains
+    from sim.autopilot.position_control import PositionControl, PositionGains, thrust_to_attitude
+
+    # bodyzToAttitude: straight-up thrust at yaw ψ is the pure heading ψ; magnitude preserved.
+    q, thrust = thrust_to_attitude((0.0, 0.0, -0.4), 0.7)
+    assert thrust == pytest.approx(0.4)
+    assert q_to_euler(q) == pytest.approx((0.0, 0.0, 0.7), abs=1e-12)
+    # Thrust tilted north (NED x) means pitching nose down.
+    q, _ = thrust_to_attitude((0.2, 0.0, -0.4), 0.0)
+    roll, pitch, _ = q_to_euler(q)
+    assert roll == pytest.approx(0.0, abs=1e-12) and pitch == pytest.approx(-math.atan2(0.2, 0.4))
+    # A huge horizontal acceleration demand is limited to MPC_TILTMAX_AIR.
+    pc = PositionControl(PositionGains(hover_thrust=0.4))
+    pc.set_state((0.0, 0.0, -5.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0)
+    pc.set_setpoint((float("nan"),) * 3, (float("nan"),) * 3, (100.0, 0.0, 0.0))
+    pc.update(0.01)
+    q, thrust, _ = pc.attitude_setpoint()
+    assert math.degrees(-q_to_euler(q)[1]) == pytest.approx(50.0)
+    assert thrust == pytest.approx(0.4 / math.cos(math.radians(50.0)))
+    # At the setpoint the attitude controller asks for no rate; a roll error gives a roll rate.
+    att = AttitudeControl(AttitudeGains())
+    att.set_attitude_setpoint(q_from_euler(0.0, 0.0, 1.0))
+    assert att.update(q_from_euler(0.0, 0.0, 1.0)) == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
+    att.set_attitude_setpoint(q_from_euler(0.1, 0.0, 0.0))
+    rate = att.update(q_from_euler(0.0, 0.0, 0.0))
+    assert rate[0] == pytest.approx(6.5 * 2 * math.sin(0.05)) and abs(rate[1]) < 1e-12
