@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 
 from sim.autopilot.allocator import normalised_mix
+from sim.autopilot.attitude_control import AttitudeControl, AttitudeGains
 from sim.autopilot.modes import CommandResult, FlightMode, LandedState
+from sim.autopilot.position_control import PositionControl, PositionGains, thrust_to_attitude
 from sim.physics.rotation import q_from_euler, q_to_euler
 from sim.vehicle import Vehicle, VehicleConfig
 
@@ -305,9 +307,6 @@ def test_return_to_launch_comes_home_and_lands():
 
 
 def test_control_building_blocks_follow_px4_conventions():
-    from sim.autopilot.attitude_control import AttitudeControl, AttitudeGains
-    from sim.autopilot.position_control import PositionControl, PositionGains, thrust_to_attitude
-
     # bodyzToAttitude: straight-up thrust at yaw ψ is the pure heading ψ; magnitude preserved.
     q, thrust = thrust_to_attitude((0.0, 0.0, -0.4), 0.7)
     assert thrust == pytest.approx(0.4)
