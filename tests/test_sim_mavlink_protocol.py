@@ -32,6 +32,14 @@ def conn(vehicle):
     c.close()
 
 
+@pytest.fixture(autouse=True)
+def drained(request):
+    """Empty the shared client socket before each test: left unread between tests it fills up and
+    the kernel drops the very replies a test waits for."""
+    if "conn" in request.fixturenames:
+        drain(request.getfixturevalue("conn"))
+
+
 def heartbeat_after(conn, since_s: float, timeout_s: float = 3.0):
     return wait_message(conn, "HEARTBEAT", timeout_s, lambda m: m._timestamp >= since_s)
 
