@@ -130,14 +130,22 @@ class NavigationEstimator:
                                rate_frd_radps[2] + gn[2] * gs)
         # Prediction with the accelerometer.
         pos, vel, acc_f = self._p, self._v, self._a_filt
-        na = self._accel_noise.next()
+        nx, ny, nz = self._accel_noise.next()
         sa = p_.accel_sigma_mps2
         lp = self._accel_lp
-        for i in range(3):
-            a = acceleration_ned_mps2[i] + na[i] * sa
-            pos[i] += vel[i] * dt + 0.5 * a * dt * dt
-            vel[i] += a * dt
-            acc_f[i] += lp * (a - acc_f[i])
+        half_dt2 = 0.5 * dt * dt
+        ax = acceleration_ned_mps2[0] + nx * sa
+        ay = acceleration_ned_mps2[1] + ny * sa
+        az = acceleration_ned_mps2[2] + nz * sa
+        pos[0] += vel[0] * dt + ax * half_dt2
+        pos[1] += vel[1] * dt + ay * half_dt2
+        pos[2] += vel[2] * dt + az * half_dt2
+        vel[0] += ax * dt
+        vel[1] += ay * dt
+        vel[2] += az * dt
+        acc_f[0] += lp * (ax - acc_f[0])
+        acc_f[1] += lp * (ay - acc_f[1])
+        acc_f[2] += lp * (az - acc_f[2])
         self._history.append((pos[0], pos[1], pos[2], vel[0], vel[1], vel[2]))
         # GPS: sample now, fuse when the fix arrives after its latency.
         if step % self._gps_period_steps == 0:

@@ -164,7 +164,11 @@ class Multirotor:
         acc0, ang0 = self.accelerations(v0, q, w0, wrench)
         v_pred = (v0[0] + acc0[0] * dt_s, v0[1] + acc0[1] * dt_s, v0[2] + acc0[2] * dt_s)
         w_pred = (w0[0] + ang0[0] * dt_s, w0[1] + ang0[1] * dt_s, w0[2] + ang0[2] * dt_s)
-        q_pred = _integrate_attitude(q, w0[0], w0[1], w0[2], dt_s)
+        # First-order predictor attitude: its O(dt²) error does not lower the method's order.
+        qw, qx, qy, qz = q
+        hx, hy, hz = 0.5 * w0[0] * dt_s, 0.5 * w0[1] * dt_s, 0.5 * w0[2] * dt_s
+        q_pred = (qw - qx * hx - qy * hy - qz * hz, qx + qw * hx + qy * hz - qz * hy,
+                  qy + qw * hy - qx * hz + qz * hx, qz + qw * hz + qx * hy - qy * hx)
         acc1, ang1 = self.accelerations(v_pred, q_pred, w_pred, wrench)
         h = 0.5 * dt_s
         p = w0[0] + (ang0[0] + ang1[0]) * h
