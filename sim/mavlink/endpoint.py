@@ -308,7 +308,8 @@ class Endpoint:
         if not t.sensors_healthy:
             health &= ~(px4.SENSORS_IMU_GPS | px4.SENSOR_PREARM_CHECK)
         if not (t.local_position_valid and t.global_position_valid):
-            health &= ~px4.SENSOR_PREARM_CHECK
+            # No fix fused yet: PX4 reports GPS unhealthy, so MAVSDK's health_all_ok waits for it.
+            health &= ~(px4.SENSOR_GPS | px4.SENSOR_PREARM_CHECK)
         # load is not measured: 0 (MAVLink: per mille of the main loop).
         return mav.sys_status_encode(
             px4.SENSORS_PRESENT, px4.SENSORS_PRESENT, health, 0,
