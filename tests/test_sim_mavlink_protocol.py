@@ -11,7 +11,7 @@ import struct
 import time
 
 import pytest
-from support_vehicle import command_long, drain, mavlink, mavlink_client, mavutil, start_vehicle, wait_message
+from support_vehicle import command_long, drain, mavlink, mavlink_client, mavutil, say_hello, start_vehicle, wait_message
 
 POSCTL_CUSTOM_MODE = 196608
 LOITER_CUSTOM_MODE = 50593792
@@ -300,3 +300,17 @@ def test_ftp_is_answered_as_an_empty_file_system(vehicle, conn):
     conn.mav.file_transfer_protocol_send(0, vehicle.sysid, 1, reset)
     reply = wait_message(conn, "FILE_TRANSFER_PROTOCOL", 1.0)
     assert struct.unpack_from("<HBB", bytes(reply.payload)) == (10, 0, 128)          # ACK
+
+
+def test_gps_unhealthy_until_the_estimate_is_valid():
+    with start_vehicle(speed="max") as v:   # lockstep: the t = 0 state stands still
+        conn = mavlink_client(v.offboard_port)
+        try:
+            say_hello(conn, v.offboard_local_port)
+            status = wait_message(conn, "SYS_STATUS", 2.0)
+        finally:
+            conn.close()
+    gps, prearm = mavlink.MAV_SYS_STATUS_SENSOR_GPS, mavlink.MAV_SYS_STATUS_PREARM_CHECK
+    assert status.onboard_control_sensors_present & gps
+    assert not status.onboard_control_sensors_health & (gps | prearm)
+    assert status.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO
