@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sim.autopilot.modes import CommandResult, FlightMode, LandedState
 from sim.vehicle import Telemetry, Vehicle, VehicleConfig
@@ -126,3 +128,47 @@ def test_flight_mode_custom_mode_encoding_matches_px4():
     assert FlightMode.from_main_sub(6, 3) == FlightMode.OFFBOARD
     assert FlightMode.from_main_sub(9, 0) is None
     assert FlightMode.AUTO_LAND.px4_name == "AUTO.LAND"
+
+
+_ANY_FLOAT = st.one_of(st.floats(-50.0, 50.0), st.sampled_from([float("nan"), float("inf"), -float("inf"), 1e30]))
+_CALL = st.one_of(
+    st.tuples(st.just("attitude"), st.integers(0, 255), st.tuples(_ANY_FLOAT, _ANY_FLOAT, _ANY_FLOAT, _ANY_FLOAT),
+              st.tuples(_ANY_FLOAT, _ANY_FLOAT, _ANY_FLOAT), _ANY_FLOAT),
+    st.tuples(st.just("position"), st.integers(0, 4095), st.sampled_from([1, 8, 9]),
+              st.tuples(_ANY_FLOAT, _ANY_FLOAT, _ANY_FLOAT), st.tuples(_ANY_FLOAT, _ANY_FLOAT, _ANY_FLOAT),
+              st.tuples(_ANY_FLOAT, _ANY_FLOAT, _ANY_FLOAT), _ANY_FLOAT, _ANY_FLOAT),
+    st.tuples(st.just("mode"), st.sampled_from(list(FlightMode))),
+    st.tuples(st.just("arm"), st.booleans()),
+    st.tuples(st.just("disarm"), st.booleans()),
+    st.tuples(st.just("takeoff"), _ANY_FLOAT),
+    st.tuples(st.just("failure"), st.integers(100, 102), st.integers(0, 3), st.integers(-1, 7)),
+)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.tuples(st.integers(1, 60), _CALL), min_size=1, max_size=12))
+def test_any_sequence_of_inputs_keeps_the_state_finite(script):
+    """Garbage in (NaN, inf, odd masks and frames, commands in any order) never breaks the core."""
+    v = Vehicle(VehicleConfig(seed=1, noise=False))
+    for steps, call in script:
+        kind, *args = call
+        if kind == "attitude":
+            v.set_attitude_target(*args)
+        elif kind == "position":
+            v.set_position_target_local_ned(*args)
+        elif kind == "mode":
+            v.set_mode(args[0])
+        elif kind == "arm":
+            v.arm(args[0])
+        elif kind == "disarm":
+            v.disarm(args[0])
+        elif kind == "takeoff":
+            v.takeoff(args[0])
+        else:
+            v.inject_failure(*args)
+        for _ in range(steps):
+            v.step()
+        t = v.telemetry()
+        state = t.true_position_ned_m + t.true_velocity_ned_mps + t.true_attitude_q_wxyz + t.position_ned_m
+        assert all(math.isfinite(x) for x in state + t.motor_outputs + (t.thrust_setpoint,)), (call, t)
+        assert t.true_position_ned_m[2] <= 0.0

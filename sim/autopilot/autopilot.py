@@ -350,7 +350,8 @@ class Autopilot:
                 return
             sp.kind = "attitude"
             sp.q = (q_wxyz[0] / n, q_wxyz[1] / n, q_wxyz[2] / n, q_wxyz[3] / n)
-            sp.yaw_rate_ff_radps = 0.0 if type_mask & _ATT_IGNORE_YAW_RATE else float(body_rates_frd_radps[2])
+            yaw_rate = 0.0 if type_mask & _ATT_IGNORE_YAW_RATE else float(body_rates_frd_radps[2])
+            sp.yaw_rate_ff_radps = yaw_rate if math.isfinite(yaw_rate) else 0.0
         elif not (type_mask & _ATT_IGNORE_ROLL_RATE and type_mask & _ATT_IGNORE_PITCH_RATE):
             rates = tuple(
                 0.0 if type_mask & bit else float(r)
@@ -372,9 +373,9 @@ class Autopilot:
         """SET_POSITION_TARGET_LOCAL_NED (frames LOCAL_NED and BODY_NED); False if rejected."""
         if frame not in (MAV_FRAME_LOCAL_NED, MAV_FRAME_BODY_NED):
             return False
-        pos = tuple(NAN if type_mask & b else float(v) for b, v in zip(_POS_IGNORE, position_ned_m, strict=True))
-        vel = tuple(NAN if type_mask & b else float(v) for b, v in zip(_VEL_IGNORE, velocity_ned_mps, strict=True))
-        acc = tuple(NAN if type_mask & b else float(v) for b, v in zip(_ACC_IGNORE, acceleration_ned_mps2, strict=True))
+        pos = _masked(type_mask, _POS_IGNORE, position_ned_m)
+        vel = _masked(type_mask, _VEL_IGNORE, velocity_ned_mps)
+        acc = _masked(type_mask, _ACC_IGNORE, acceleration_ned_mps2)
         has_acc = any(math.isfinite(a) for a in acc)
         if type_mask & _POS_FORCE and has_acc:
             return False  # PX4: "force not supported"
@@ -391,8 +392,8 @@ class Autopilot:
         sp = self.offboard
         sp.kind = "trajectory"
         sp.position_ned_m, sp.velocity_ned_mps, sp.acceleration_ned_mps2 = pos, vel, acc
-        sp.yaw_rad = NAN if type_mask & _POS_IGNORE_YAW else float(yaw_rad)
-        sp.yaw_rate_radps = NAN if type_mask & _POS_IGNORE_YAW_RATE else float(yaw_rate_radps)
+        sp.yaw_rad = NAN if type_mask & _POS_IGNORE_YAW else _finite_or_nan(yaw_rad)
+        sp.yaw_rate_radps = NAN if type_mask & _POS_IGNORE_YAW_RATE else _finite_or_nan(yaw_rate_radps)
         sp.uses_position, sp.uses_velocity = has_pos, has_vel
         sp.time_us = self._time_us
         return True
@@ -596,6 +597,17 @@ class Autopilot:
         self.thrust_sp = 0.0
         self._yaw_rate_ff = 0.0
         self._pos.reset_integrals()
+
+
+def _finite_or_nan(value: float) -> float:
+    """A setpoint component: finite values pass, NaN and ±inf mean "not set"."""
+    value = float(value)
+    return value if math.isfinite(value) else NAN
+
+
+def _masked(type_mask: int, ignore_bits: tuple[int, int, int], values) -> tuple[float, float, float]:
+    """Three setpoint components with the masked-out and non-finite ones as NaN (PX4: not set)."""
+    return tuple(NAN if type_mask & bit else _finite_or_nan(v) for bit, v in zip(ignore_bits, values, strict=True))
 
 
 def _rotate_finite(q: Quat, v: tuple, origin: Vec3 | None) -> tuple:
