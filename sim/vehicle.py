@@ -100,6 +100,10 @@ class Vehicle:
     _BATTERY_EVERY = 50  # battery at 10 Hz
 
     def __init__(self, config: VehicleConfig) -> None:
+        if config.mass_kg is not None and not config.mass_kg > 0.0:
+            raise ValueError(f"mass_kg must be positive, not {config.mass_kg}")
+        if not config.wind_speed_mps >= 0.0:
+            raise ValueError(f"wind_speed_mps must be >= 0, not {config.wind_speed_mps}")
         self.config = config
         self.airframe = AirframeParams()
         self.params = Parameters({"MPC_THR_HOVER": self.airframe.hover_thrust()})

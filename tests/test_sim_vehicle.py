@@ -113,6 +113,8 @@ def test_parameters_are_px4_named_typed_and_settable():
     assert p.set("COM_OBL_RC_ACT", 4.0) and p.get("COM_OBL_RC_ACT") == 4 and isinstance(p.get("COM_OBL_RC_ACT"), int)
     assert not p.set("NO_SUCH_PARAM", 1.0)
     assert not p.set("MPC_Z_P", float("nan"))
+    with pytest.raises(ValueError):
+        Vehicle(VehicleConfig(mass_kg=0.0))
     heavy = Vehicle(VehicleConfig(mass_kg=2.6, noise=False))
     assert heavy.params.get("MPC_THR_HOVER") == p.get("MPC_THR_HOVER")  # params keep the nominal vehicle
 
