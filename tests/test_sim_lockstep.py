@@ -3,6 +3,7 @@ then a whole pymavlink flight at ``--speed max``, twice, for speed and bit-ident
 
 from __future__ import annotations
 
+import itertools
 import time
 
 import pytest
@@ -262,7 +263,7 @@ def test_pymavlink_lockstep_flight_is_fast_and_deterministic():
         assert report["returncode"] == 0, report
         assert "lockstep fallbacks 0;" in report["exit_line"], report   # the client never made it wait 0.5 s
         assert report["realtime_factor"] > 3.0, report
-    intervals = {b[0] - a[0] for a, b in zip(samples_a[1:], samples_a[2:])}
+    intervals = {b[0] - a[0] for a, b in itertools.pairwise(samples_a[1:])}
     assert intervals == {20}                       # 50 Hz samples after SET_MESSAGE_INTERVAL, none lost
     assert samples_a == samples_b                  # bit-identical LOCAL_POSITION_NED sequences
 

@@ -5,13 +5,23 @@ One vehicle serves the module (about 1 s to start); tests that change its state 
 
 from __future__ import annotations
 
+import itertools
 import math
 import socket
 import struct
 import time
 
 import pytest
-from support_vehicle import command_long, drain, mavlink, mavlink_client, mavutil, say_hello, start_vehicle, wait_message
+from support_vehicle import (
+    command_long,
+    drain,
+    mavlink,
+    mavlink_client,
+    mavutil,
+    say_hello,
+    start_vehicle,
+    wait_message,
+)
 
 POSCTL_CUSTOM_MODE = 196608
 LOITER_CUSTOM_MODE = 50593792
@@ -72,7 +82,7 @@ def test_stream_intervals_follow_px4_onboard_rates(conn):
         msg = conn.recv_match(type=list(stamps), blocking=True, timeout=0.1)
         if msg is not None:
             stamps[msg.get_type()].append(msg.time_boot_ms)
-    steps = {name: {b - a for a, b in zip(t, t[1:])} for name, t in stamps.items()}
+    steps = {name: {b - a for a, b in itertools.pairwise(t)} for name, t in stamps.items()}
     assert steps["ATTITUDE"] == {10}                 # 100 Hz
     assert steps["ATTITUDE_QUATERNION"] == {20}      # 50 Hz
     assert steps["GLOBAL_POSITION_INT"] == {20}      # 50 Hz

@@ -19,6 +19,7 @@ from sim.mavlink.endpoint import Endpoint, LinkConfig
 from sim.vehicle import Vehicle, VehicleConfig
 
 DISCARD = ("127.0.0.1", 9)
+FUZZ = {"deadline": None, "derandomize": True, "suppress_health_check": [HealthCheck.function_scoped_fixture]}
 SENDER = mavlink.MAVLink(None, srcSystem=245, srcComponent=190)
 floats = st.one_of(st.floats(width=32), st.sampled_from([math.nan, math.inf, -math.inf, 0.0, 1.0, 21196.0]))
 commands = st.sampled_from([20, 21, 22, 176, 400, 410, 420, 511, 512, 519, 520, 183, 0, 65535])
@@ -43,19 +44,19 @@ def feed(endpoint, data: bytes) -> None:
     assert endpoint.counters.handler_errors == 0, endpoint.last_handler_error
 
 
-@settings(max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=300, **FUZZ)
 @given(st.binary(max_size=300))
 def test_random_bytes(endpoint, data):
     feed(endpoint, data)
 
 
-@settings(max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=300, **FUZZ)
 @given(commands, st.lists(floats, min_size=7, max_size=7), st.sampled_from([0, 1, 2]), st.sampled_from([0, 1, 7]))
 def test_command_long_with_any_params(endpoint, command, params, target_system, target_component):
     feed(endpoint, SENDER.command_long_encode(target_system, target_component, command, 0, *params).pack(SENDER))
 
 
-@settings(max_examples=200, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=200, **FUZZ)
 @given(st.integers(0, 255), st.lists(floats, min_size=4, max_size=4), st.lists(floats, min_size=4, max_size=4))
 def test_setpoints_with_any_fields(endpoint, type_mask, q, rates_thrust):
     feed(endpoint, SENDER.set_attitude_target_encode(0, 1, 1, type_mask, q, *rates_thrust).pack(SENDER))
@@ -63,7 +64,7 @@ def test_setpoints_with_any_fields(endpoint, type_mask, q, rates_thrust):
         0, 1, 1, type_mask % 10, type_mask * 16, *(rates_thrust * 3)[:11]).pack(SENDER))
 
 
-@settings(max_examples=100, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=100, **FUZZ)
 @given(st.text(max_size=20), floats, st.integers(0, 10), st.integers(-2, 200))
 def test_param_messages_with_any_fields(endpoint, name, value, param_type, index):
     param_id = name.encode("utf-8", errors="replace")[:16]
@@ -96,7 +97,8 @@ def with_thrust_body(frame: bytes, thrust_body: tuple[float, float, float]) -> b
 
 def test_thrust_body_is_used_when_type_mask_says_so():
     vehicle = Vehicle(VehicleConfig(seed=4, noise=False))
-    ep = Endpoint(vehicle, (LinkConfig("offboard", 0, 9, streams.ONBOARD_RATES_HZ),), Clock(ClockConfig(speed=1.0), 0.0), 1)
+    ep = Endpoint(vehicle, (LinkConfig("offboard", 0, 9, streams.ONBOARD_RATES_HZ),),
+                  Clock(ClockConfig(speed=1.0), 0.0), 1)
     try:
         hover = vehicle.params.get("MPC_THR_HOVER")
         for _ in range(300):
