@@ -324,3 +324,12 @@ def test_gps_unhealthy_until_the_estimate_is_valid():
     assert status.onboard_control_sensors_present & gps
     assert not status.onboard_control_sensors_health & (gps | prearm)
     assert status.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO
+
+
+def test_odometry_as_px4_streams_the_ekf_output(vehicle, conn):
+    ack, odometry = request_message(vehicle, conn, mavlink.MAVLINK_MSG_ID_ODOMETRY, "ODOMETRY")
+    assert ack.result == mavlink.MAV_RESULT_ACCEPTED
+    assert (odometry.frame_id, odometry.child_frame_id) == (mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_LOCAL_NED)
+    assert odometry.estimator_type == mavlink.MAV_ESTIMATOR_TYPE_AUTOPILOT
+    assert sum(c * c for c in odometry.q) == pytest.approx(1.0, abs=1e-5)
+    assert all(math.isnan(c) for c in odometry.pose_covariance)

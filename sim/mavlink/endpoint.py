@@ -46,6 +46,7 @@ STATUSTEXT_CHUNK_BYTES = 50
 MAX_DATAGRAM_BYTES = 1472          # one Ethernet frame of UDP payload, for clients off loopback
 _RECV_BYTES = 2048                  # a UDP datagram of MAVLink frames (PX4 uses 2048 too)
 _NAN = float("nan")
+_UNKNOWN_COVARIANCE = [_NAN] * 21
 _V2_HEADER_BYTES = 10
 _ATTITUDE_TARGET_BASE_BYTES = 39    # SET_ATTITUDE_TARGET payload before the thrust_body extension
 _THRUST_BODY = struct.Struct("<3f")
@@ -143,17 +144,6 @@ def _thrust_body_z(msg: mavlink.MAVLink_message) -> float:
     payload = bytes(frame[_V2_HEADER_BYTES:_V2_HEADER_BYTES + frame[1]])
     tail = payload[_ATTITUDE_TARGET_BASE_BYTES:_ATTITUDE_TARGET_BASE_BYTES + 12].ljust(12, b"\0")
     return _THRUST_BODY.unpack(tail)[2]
-
-
-def _rotate_ned_to_body(q: Sequence[float], v: Sequence[float]) -> tuple[float, float, float]:
-    """``R(q)ᵀ v``: a NED vector in body FRD axes, for q (w, x, y, z) of the body attitude."""
-    w, x, y, z = q
-    vx, vy, vz = v
-    return (
-        (1 - 2 * (y * y + z * z)) * vx + 2 * (x * y + w * z) * vy + 2 * (x * z - w * y) * vz,
-        2 * (x * y - w * z) * vx + (1 - 2 * (x * x + z * z)) * vy + 2 * (y * z + w * x) * vz,
-        2 * (x * z + w * y) * vx + 2 * (y * z - w * x) * vy + (1 - 2 * (x * x + y * y)) * vz,
-    )
 
 
 class Endpoint:
@@ -372,15 +362,15 @@ class Endpoint:
         return mav.extended_sys_state_encode(mavlink.MAV_VTOL_STATE_UNDEFINED, int(t.landed_state))
 
     def _odometry(self, mav: mavlink.MAVLink, t: Telemetry) -> mavlink.MAVLink_message:
-        # As PX4's ODOMETRY stream: pose in local NED, velocity in body FRD; covariances unknown.
+        # As PX4's ODOMETRY stream (streams/ODOMETRY.hpp) for EKF2's output: pose and velocity in
+        # local NED (child_frame_id follows the velocity frame), variances unknown (NaN).
         x, y, z = t.position_ned_m
-        q = t.attitude_q_wxyz
-        vx, vy, vz = _rotate_ned_to_body(q, t.velocity_ned_mps)
-        p, qr, r = t.angular_rate_frd_radps
-        unknown_cov = [_NAN] + [0.0] * 20
+        vx, vy, vz = t.velocity_ned_mps
+        p, q, r = t.angular_rate_frd_radps
         return mav.odometry_encode(
-            t.time_us, mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_BODY_FRD, x, y, z, list(q),
-            vx, vy, vz, p, qr, r, unknown_cov, unknown_cov, 0, mavlink.MAV_ESTIMATOR_TYPE_GPS_INS, 0)
+            t.time_us, mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_LOCAL_NED, x, y, z, list(t.attitude_q_wxyz),
+            vx, vy, vz, p, q, r, _UNKNOWN_COVARIANCE, _UNKNOWN_COVARIANCE, 0,
+            mavlink.MAV_ESTIMATOR_TYPE_AUTOPILOT, 0)
 
     # ---- receiving --------------------------------------------------------------------------
 
