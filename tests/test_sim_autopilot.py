@@ -10,10 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from sim.autopilot.allocator import normalised_mix
+from sim.autopilot.allocator import Allocator, normalised_mix
 from sim.autopilot.attitude_control import AttitudeControl, AttitudeGains
 from sim.autopilot.modes import CommandResult, FlightMode, LandedState
 from sim.autopilot.position_control import PositionControl, PositionGains, thrust_to_attitude
+from sim.physics.airframe import AirframeParams
 from sim.physics.rotation import q_from_euler, q_to_euler
 from sim.vehicle import Vehicle, VehicleConfig
 
@@ -152,11 +153,15 @@ def test_offboard_loss_action_follows_com_obl_rc_act(action, mode):
         assert t.armed and t.failsafe and t.mode == mode
 
 
-def test_dead_rotor_1_in_hold_is_survived_without_remapping():
-    """Rotor 1 stops while holding at 10 m. With the fixed B⁺ the dead rotor's command saturates
-    and PX4's desaturation (thrust reduced, never raised) then caps the collective at about hover:
-    the vehicle sinks during the transient and recovers slowly. The numbers are printed."""
+@pytest.mark.parametrize("ca_method", [2, 0])
+def test_dead_rotor_1_in_hold_is_survived_without_remapping(ca_method):
+    """Rotor 1 stops while holding at 10 m, allocation unchanged. With PX4's default sequential
+    desaturation (CA_METHOD 2) the dead rotor's command saturates (fixed B⁺ asks it for 3× its
+    hover share, 1.16) and desaturation, which lowers thrust and never raises it, caps the collective
+    at about hover: the vehicle sinks several metres and recovers slowly. With output clipping only
+    (CA_METHOD 0) the live rotors keep their margin and the dip is small. Numbers are printed."""
     v = hovering(VehicleConfig(seed=4), altitude_m=10.0)
+    assert v.params.set("CA_METHOD", ca_method)
     mix_before = normalised_mix(v.airframe)
     start = v.telemetry().true_position_ned_m
     assert v.inject_failure(101, 1, 1) == CommandResult.ACCEPTED
@@ -171,13 +176,13 @@ def test_dead_rotor_1_in_hold_is_survived_without_remapping():
         worst_tilt = max(worst_tilt, math.degrees(math.hypot(roll, pitch)))
     final = samples[-1]
     final_drop = final.true_position_ned_m[2] - start[2]
-    report = (f"rotor 1 dead in hold at 10 m: altitude drop {worst_drop:.2f} m (after 30 s {final_drop:.2f} m), "
+    report = (f"rotor 1 dead in hold at 10 m, CA_METHOD {ca_method}: altitude drop {worst_drop:.2f} m (after 30 s {final_drop:.2f} m), "
               f"position error {worst_xy:.2f} m (final {horizontal_error_m(v, start):.2f} m), tilt {worst_tilt:.1f}°")
     print(report)
     assert final.motor_failed == (True, False, False, False, False, False)
     assert final.motor_outputs[0] == 0.0
     assert final.armed and all(t.landed_state == LandedState.IN_AIR for t in samples), report
-    assert worst_drop < 6.0 and worst_xy < 2.0 and worst_tilt < 30.0, report
+    assert worst_drop < (6.0 if ca_method else 1.0) and worst_xy < 2.0 and worst_tilt < 30.0, report
     assert horizontal_error_m(v, start) < 0.5 and final_drop < worst_drop, report
     assert np.array_equal(normalised_mix(v.airframe), mix_before)  # nothing was remapped
     assert v.inject_failure(101, 0, 1) == CommandResult.ACCEPTED
@@ -330,3 +335,21 @@ def test_control_building_blocks_follow_px4_conventions():
     att.set_attitude_setpoint(q_from_euler(0.1, 0.0, 0.0))
     rate = att.update(q_from_euler(0.0, 0.0, 0.0))
     assert rate[0] == pytest.approx(6.5 * 2 * math.sin(0.05)) and abs(rate[1]) < 1e-12
+
+
+def test_allocator_desaturates_like_px4_or_only_clips():
+    desat = Allocator(AirframeParams())
+    clip = Allocator(AirframeParams(), desaturate=False)
+    # Unsaturated: both give the plain mix, yaw included.
+    assert desat.update(0.4, (0.05, -0.02, 0.03)) == pytest.approx(clip.update(0.4, (0.05, -0.02, 0.03)))
+    # Roll demand beyond the motors' range at high thrust: desaturation lowers thrust (never raises
+    # it) and keeps the roll; clipping keeps the thrust and loses part of the roll.
+    d = desat.update(0.8, (0.5, 0.0, 0.0))
+    c = clip.update(0.8, (0.5, 0.0, 0.0))
+    assert max(d) == pytest.approx(1.0) and sum(d) < sum(c)
+    assert d[4] - d[0] > c[4] - c[0]  # left minus right rotors: more roll kept
+    assert desat.saturation_positive == (False, False, False)
+    assert clip.saturation_positive[0]  # roll not delivered: the rate integrator must stop winding up
+    # Yaw gives way first: a yaw demand at full thrust is cut, roll/pitch are not.
+    d = desat.update(0.95, (0.0, 0.0, 0.5))
+    assert min(d) >= 0.0 and max(d) <= 1.0 and desat.saturation_positive[2]

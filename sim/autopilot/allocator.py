@@ -6,6 +6,8 @@ controller's normalised torques mean what they mean on PX4. It is computed once 
 remapped after a rotor failure (the paper's premise): a dead rotor keeps being commanded.
 Desaturation follows ``ControlAllocationSequentialDesaturation::mixAirmodeDisabled`` (MC_AIRMODE
 0): thrust is never raised to unsaturate, roll/pitch are kept before yaw, yaw is lowest priority.
+PX4's CA_METHOD selects it: 2 (automatic, the default: desaturation on a multicopter) or 1; with 0
+the pseudo-inverse's output is only clipped to 0..1 (``ControlAllocationPseudoInverse``).
 """
 
 from __future__ import annotations
@@ -39,9 +41,11 @@ class Allocator:
     """Inputs: ``update(thrust, torque)``; outputs motor commands 0..1 and the saturation flags.
 
     thrust: normalised collective 0..1 (1 = every rotor at full command); torque: normalised FRD.
+    ``desaturate`` False: plain output clipping (PX4 CA_METHOD 0).
     """
 
-    def __init__(self, params: AirframeParams) -> None:
+    def __init__(self, params: AirframeParams, desaturate: bool = True) -> None:
+        self.desaturate = desaturate
         mix = normalised_mix(params)
         self._thrust = tuple(float(v) for v in mix[:, 0])
         self._roll = tuple(float(v) for v in mix[:, 1])
@@ -66,13 +70,16 @@ class Allocator:
             self.commands = full
             self.saturation_positive = self.saturation_negative = _NONE_SATURATED
             return full
-        _desaturate(sp, tv, 1.0, reduce_only=True)
-        _desaturate(sp, rv, 1.0, reduce_only=False)
-        _desaturate(sp, pv, 1.0, reduce_only=False)
-        for i in range(ROTOR_COUNT):
-            sp[i] += yv[i] * tz
-        _desaturate(sp, yv, 1.0 + MINIMUM_YAW_MARGIN, reduce_only=False)
-        _desaturate(sp, tv, 1.0, reduce_only=True)
+        if self.desaturate:
+            _desaturate(sp, tv, 1.0, reduce_only=True)
+            _desaturate(sp, rv, 1.0, reduce_only=False)
+            _desaturate(sp, pv, 1.0, reduce_only=False)
+            for i in range(ROTOR_COUNT):
+                sp[i] += yv[i] * tz
+            _desaturate(sp, yv, 1.0 + MINIMUM_YAW_MARGIN, reduce_only=False)
+            _desaturate(sp, tv, 1.0, reduce_only=True)
+        else:
+            sp = full
         for i in range(ROTOR_COUNT):
             c = sp[i]
             sp[i] = 0.0 if c < 0.0 else (1.0 if c > 1.0 else c)

@@ -170,6 +170,7 @@ class Autopilot:
             return
         self._params_revision = p.revision
         g = p.get
+        self._allocator.desaturate = int(g("CA_METHOD")) != 0
         self._att.set_gains(AttitudeGains(
             g("MC_ROLL_P"), g("MC_PITCH_P"), g("MC_YAW_P"), g("MC_YAW_WEIGHT"),
             math.radians(g("MC_ROLLRATE_MAX")), math.radians(g("MC_PITCHRATE_MAX")), math.radians(g("MC_YAWRATE_MAX")),

@@ -16,6 +16,8 @@ _DEFINITIONS: dict[str, tuple[float, bool, str]] = {
     "MAV_TYPE": (13, True, "MAV_TYPE_HEXAROTOR"),
     "SYS_FAILURE_EN": (1, True, "allow MAV_CMD_INJECT_FAILURE (1 as PX4 SITL)"),
     "CA_FAILURE_MODE": (0, True, "PX4 allocator failure handling; this vehicle never remaps (paper)"),
+    "CA_METHOD": (2, True, "allocation: 0 pseudo-inverse + output clipping, 1 + sequential desaturation, "
+                           "2 automatic (= 1 on a multicopter)"),
     "COM_OF_LOSS_T": (1.0, False, "offboard loss timeout, s"),
     "COM_OBL_RC_ACT": (0, True, "offboard loss action: 0 Position 1 Altitude 2 Stabilized 3 Return 4 Land "
                                 "5 Hold 6 Terminate 7 Disarm"),
