@@ -177,7 +177,8 @@ def test_dead_rotor_1_in_hold_is_survived_without_remapping(ca_method):
     final = samples[-1]
     final_drop = final.true_position_ned_m[2] - start[2]
     report = (f"rotor 1 dead in hold at 10 m, CA_METHOD {ca_method}: altitude drop {worst_drop:.2f} m "
-              f"(after 30 s {final_drop:.2f} m), position error {worst_xy:.2f} m (final {horizontal_error_m(v, start):.2f} m), tilt {worst_tilt:.1f}°")
+              f"(after 30 s {final_drop:.2f} m), position error {worst_xy:.2f} m "
+              f"(final {horizontal_error_m(v, start):.2f} m), tilt {worst_tilt:.1f}°")
     print(report)
     assert final.motor_failed == (True, False, False, False, False, False)
     assert final.motor_outputs[0] == 0.0
