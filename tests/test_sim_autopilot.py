@@ -117,7 +117,7 @@ def test_offboard_loss_triggers_the_failsafe_within_timeout():
     run(v, 1.0, stream(0.0))
     assert v.set_mode(FlightMode.OFFBOARD) == CommandResult.ACCEPTED
     assert v.arm() == CommandResult.ACCEPTED
-    run(v, 1.5, stream(0.55))
+    run(v, 1.5, stream(1.42 * hover))  # climb at 0.42 g of surplus lift
     run(v, 2.0, stream(hover))
     assert v.telemetry().landed_state == LandedState.IN_AIR and not v.telemetry().failsafe
     last_setpoint_us = sent_us[-1]
@@ -131,7 +131,7 @@ def test_offboard_loss_triggers_the_failsafe_within_timeout():
     t = v.telemetry()
     assert t.mode == FlightMode.POSCTL and t.armed  # COM_OBL_RC_ACT = 0: Position (hold)
     assert any("offboard" in text for _, text in v.pop_status_texts())
-    run(v, 3.0)
+    run(v, 5.0)  # braking a 5 m/s climb with thrust down at MPC_THR_MIN takes about 4 s
     assert v.telemetry().velocity_ned_mps == pytest.approx((0.0, 0.0, 0.0), abs=0.2)
 
 
@@ -155,11 +155,10 @@ def test_offboard_loss_action_follows_com_obl_rc_act(action, mode):
 
 @pytest.mark.parametrize("ca_method", [2, 0])
 def test_dead_rotor_1_in_hold_is_survived_without_remapping(ca_method):
-    """Rotor 1 stops while holding at 10 m, allocation unchanged. With PX4's default sequential
-    desaturation (CA_METHOD 2) the dead rotor's command saturates (fixed B⁺ asks it for 3× its
-    hover share, 1.16) and desaturation, which lowers thrust and never raises it, caps the collective
-    at about hover: the vehicle sinks several metres and recovers slowly. With output clipping only
-    (CA_METHOD 0) the live rotors keep their margin and the dip is small. Numbers are printed."""
+    """Rotor 1 stops while holding at 10 m, allocation unchanged. Fixed B⁺ asks the dead rotor for
+    3× its hover share (0.75 at thrust/weight 4), so with either allocation method, PX4's sequential
+    desaturation (CA_METHOD 2, the default) or plain clipping (0), no output saturates and the live
+    rotors absorb the loss: a dip of about half a metre. Numbers are printed."""
     v = hovering(VehicleConfig(seed=4), altitude_m=10.0)
     assert v.params.set("CA_METHOD", ca_method)
     mix_before = normalised_mix(v.airframe)
@@ -183,7 +182,7 @@ def test_dead_rotor_1_in_hold_is_survived_without_remapping(ca_method):
     assert final.motor_failed == (True, False, False, False, False, False)
     assert final.motor_outputs[0] == 0.0
     assert final.armed and all(t.landed_state == LandedState.IN_AIR for t in samples), report
-    assert worst_drop < (6.0 if ca_method else 1.0) and worst_xy < 2.0 and worst_tilt < 30.0, report
+    assert worst_drop < 1.0 and worst_xy < 2.0 and worst_tilt < 30.0, report
     assert horizontal_error_m(v, start) < 0.5 and final_drop < worst_drop, report
     assert np.array_equal(normalised_mix(v.airframe), mix_before)  # nothing was remapped
     assert v.inject_failure(101, 0, 1) == CommandResult.ACCEPTED
@@ -250,9 +249,10 @@ def test_attitude_thrust_is_normalised_collective_without_hover_offset():
     v = Vehicle(VehicleConfig(noise=False))
     hover = v.params.get("MPC_THR_HOVER")
     level = (1.0, 0.0, 0.0, 0.0)
-    v.set_attitude_target(ATTITUDE_MASK, level, (0, 0, 0), 0.6)
+    climb = 1.55 * hover  # 0.55 g of surplus lift
+    v.set_attitude_target(ATTITUDE_MASK, level, (0, 0, 0), climb)
     assert v.set_mode(FlightMode.OFFBOARD) == CommandResult.ACCEPTED and v.arm() == CommandResult.ACCEPTED
-    run(v, 1.0, lambda veh: veh.set_attitude_target(ATTITUDE_MASK, level, (0, 0, 0), 0.6))
+    run(v, 1.0, lambda veh: veh.set_attitude_target(ATTITUDE_MASK, level, (0, 0, 0), climb))
     climbing = v.telemetry().true_velocity_ned_mps[2]
     assert climbing < -3.0
     run(v, 1.0, lambda veh: veh.set_attitude_target(ATTITUDE_MASK, level, (0, 0, 0), hover))

@@ -32,7 +32,8 @@ def _spin_to(body: Multirotor, commands: list[float], seconds: float = 0.5) -> N
 def test_hover_thrust_is_weight_at_published_mpc_thr_hover():
     hover = AIRFRAME.hover_thrust()
     params = Parameters({"MPC_THR_HOVER": hover})
-    assert params.get("MPC_THR_HOVER") == pytest.approx(0.387, abs=0.005)
+    # m·g / (3 pairs · K_F·Ω_max² · (1 + η_lower)) = 2.206·9.80665 / (3 · 8.55e-6·1369² · 1.8)
+    assert params.get("MPC_THR_HOVER") == pytest.approx(0.250, abs=0.002)
     body = Multirotor(AIRFRAME)
     _spin_to(body, [hover] * 6)
     thrust, tau_x, tau_y, tau_z, _ = body.wrench()

@@ -107,7 +107,7 @@ def test_parameters_are_px4_named_typed_and_settable():
     assert names == Vehicle(VehicleConfig()).params.names()  # stable order
     assert (p.get("SYS_FAILURE_EN"), p.get("COM_OF_LOSS_T"), p.get("COM_OBL_RC_ACT")) == (1, 1.0, 0)
     assert (p.get("MPC_XY_VEL_MAX"), p.get("MPC_TILTMAX_AIR"), p.get("MAV_TYPE")) == (20.0, 50.0, 13)
-    assert p.get("MPC_THR_HOVER") == pytest.approx(0.387, abs=0.001)
+    assert p.get("MPC_THR_HOVER") == pytest.approx(0.250, abs=0.001)
     assert p.is_int("MAV_TYPE") and not p.is_int("MPC_THR_HOVER")
     assert p.set("COM_OF_LOSS_T", 0.5) and p.get("COM_OF_LOSS_T") == 0.5
     assert p.set("COM_OBL_RC_ACT", 4.0) and p.get("COM_OBL_RC_ACT") == 4 and isinstance(p.get("COM_OBL_RC_ACT"), int)

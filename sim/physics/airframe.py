@@ -24,7 +24,13 @@ class AirframeParams:
     arm_length_m: float = 0.28  # l of eq 2
     k_f_n_per_radps2: float = 8.55e-6  # K_F of eq 10, thrust per Ω²
     k_tau_over_k_f_m: float = 0.016  # K_τ / K_F: yaw reaction torque per unit thrust
-    omega_max_radps: float = 1100.0  # Ω at full command
+    # Ω at full command. Not y6.sdf's 1100 rad/s: that is the 1.845 kg Gazebo model's motor; at the
+    # real 2.206 kg and with the lower rotors' coaxial loss it would hover at 0.387, and with a
+    # fixed B⁺ the dead rotor is then commanded 3 × 0.387 > 1, so PX4's desaturation (which lowers
+    # thrust to unsaturate) makes the vehicle sink metres after a rotor loss, which the paper's
+    # vehicle did not. 1369 rad/s gives thrust/weight 4, the authors' own figure (safeY6.cpp
+    # `thrust_multiplier` 4: "hover thrust is 1/multiplier"): hover at 0.25, dead rotor at 0.75.
+    omega_max_radps: float = 1369.0
     inertia_xx_kgm2: float = 0.022
     inertia_yy_kgm2: float = 0.030
     inertia_zz_kgm2: float = 0.040
