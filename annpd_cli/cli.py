@@ -36,6 +36,15 @@ app.add_typer(mission_app, name="mission")
 app.add_typer(fail_app, name="fail")
 
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+# Tables on stdout: a pipe or a file gets 120 columns, not rich's 80, so Table 1 stays readable.
+TABLE_WIDTH_NOT_A_TTY = 120
+
+
+def _stdout_console() -> Console:
+    console = Console(highlight=False)
+    if not console.is_terminal:
+        console = Console(highlight=False, width=TABLE_WIDTH_NOT_A_TTY)
+    return console
 
 
 class CliError(Exception):
@@ -57,6 +66,17 @@ def _load_mission(path: Path):
     try:
         return load_mission(path)
     except MissionError as exc:
+        raise CliError(str(exc), EXIT_BAD_INPUT) from None
+
+
+def _load_gains(path: Optional[Path]):
+    if path is None:
+        return None
+    from .control import GainsError, load_gains
+
+    try:
+        return load_gains(path)
+    except GainsError as exc:
         raise CliError(str(exc), EXIT_BAD_INPUT) from None
 
 
@@ -99,6 +119,7 @@ def fly_command(
     yes: bool = typer.Option(False, "--yes", help="Arm a real vehicle without asking."),
     signing_key: Optional[Path] = typer.Option(None, "--signing-key", help="MAVLink 2 signing key file (32 bytes, 64 hex digits, or a passphrase hashed with SHA-256 as MAVProxy does)."),
     require_signing: bool = typer.Option(False, "--require-signing", help="With --signing-key: refuse a vehicle whose messages are not signed with it."),
+    gains: Optional[Path] = typer.Option(None, "--gains", help="TOML file overriding controller gains (annpd_cli/control/gains.py names)."),
 ) -> None:
     """Fly a mission on the built-in vehicle or a real PX4."""
     from .flight.builtin_vehicle import VehicleStartError
@@ -120,12 +141,13 @@ def fly_command(
         except LinkUrlError as exc:
             raise CliError(f"--connect: {exc}", EXIT_BAD_INPUT) from None
     key = _load_key(signing_key, require_signing)
+    controller_gains = _load_gains(gains)
     mission = _load_mission(mission_file)
-    out = Console(highlight=False)
+    out = _stdout_console()
     say = (lambda text: None) if quiet else (lambda text: err_console.print(text, markup=False))
     options = FlyOptions(mission=mission, mission_path=mission_file, controller=controller, connect=connect,
                          speed=speed, instance=instance, seed=seed, log_dir=log_dir, yes=yes,
-                         signing_key=key, require_signing=require_signing)
+                         signing_key=key, require_signing=require_signing, gains=controller_gains)
     live = None
     if quiet:
         view = None
@@ -205,7 +227,7 @@ def mission_show_command(mission_file: Path = typer.Argument(..., help="Mission 
     """Print a mission's phases, length, duration and peak speed."""
     from .mission import describe
 
-    Console(highlight=False).print(describe(_load_mission(mission_file)))
+    _stdout_console().print(describe(_load_mission(mission_file)))
 
 
 @app.command("compare")
@@ -217,6 +239,7 @@ def compare_command(
     speed: str = typer.Option("max", "--speed", help="The built-in vehicle's speed: max (lockstep), N or 1."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default: logs/compare-<mission>)."),
     json_out: bool = typer.Option(False, "--json", help="Print compare.json last on stdout."),
+    gains: Optional[Path] = typer.Option(None, "--gains", help="TOML file overriding controller gains, for every flight."),
 ) -> None:
     """Fly every controller × seed on the built-in vehicle and print Table 1 beside the paper's."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -234,6 +257,7 @@ def compare_command(
     except CompareError as exc:
         raise CliError(str(exc), EXIT_BAD_INPUT) from None
     speed = _parse_speed(speed)
+    _load_gains(gains)  # checked once here, so that a bad file is one error, not one per flight
     mission = _load_mission(mission_file)
     out_dir = out if out is not None else Path("logs") / f"compare-{mission.name}"
     total = len(chosen) * len(seed_list)
@@ -246,8 +270,9 @@ def compare_command(
             if run.error:
                 progress.console.print(f"{run.controller} seed {run.seed}: {run.error}", markup=False)
 
-        result = run_compare(mission_file, mission.name, chosen, seed_list, jobs, speed, out_dir, on_done=on_done)
-    console = Console(highlight=False)
+        result = run_compare(mission_file, mission.name, chosen, seed_list, jobs, speed, out_dir, on_done=on_done,
+                             gains_path=gains)
+    console = _stdout_console()
     console.print(compare_table(result))
     console.print(f"compare.json and figures: {out_dir}")
     if json_out:
@@ -270,7 +295,7 @@ def report_command(
         summaries, table = report(log_dirs, out_dir=out)
     except (OSError, ValueError) as exc:
         raise CliError(f"report: {exc}", EXIT_BAD_INPUT) from None
-    Console(highlight=False).print(table)
+    _stdout_console().print(table)
     if json_out:
         print(json.dumps(summaries if len(summaries) > 1 else summaries[0]))
 

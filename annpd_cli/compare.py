@@ -91,10 +91,13 @@ class RunResult:
     error: str | None
 
 
-def _fly_one(mission_path: Path, controller: str, seed: int, speed: str, runs_dir: Path) -> RunResult:
+def _fly_one(mission_path: Path, controller: str, seed: int, speed: str, runs_dir: Path,
+             gains_path: Path | None) -> RunResult:
     log_root = runs_dir / f"{controller}-s{seed}"
     command = [sys.executable, "-m", "annpd_cli", "fly", str(mission_path), "--controller", controller,
                "--seed", str(seed), "--speed", speed, "--log-dir", str(log_root), "--quiet", "--json"]
+    if gains_path is not None:
+        command += ["--gains", str(gains_path)]
     done = subprocess.run(command, capture_output=True, text=True, stdin=subprocess.DEVNULL)
     logs = sorted(p for p in log_root.glob("*") if (p / "flight.csv").is_file()) if log_root.is_dir() else []
     log_dir = logs[-1] if logs else None
@@ -121,7 +124,8 @@ def _mean_std(values: list[float]) -> dict:
 
 
 def run_compare(mission_path: Path, mission_name: str, controllers: list[str], seeds: list[int], jobs: int,
-                speed: str, out_dir: Path, on_done: Callable[[RunResult], None] | None = None) -> dict:
+                speed: str, out_dir: Path, on_done: Callable[[RunResult], None] | None = None,
+                gains_path: Path | None = None) -> dict:
     """Fly every controller × seed and aggregate; writes ``compare.json`` and the figures into ``out_dir``.
 
     Args:
@@ -133,6 +137,7 @@ def run_compare(mission_path: Path, mission_name: str, controllers: list[str], s
         speed: the built-in vehicle's ``--speed`` ("max" = lockstep).
         out_dir: output folder (created).
         on_done: called after each flight (the progress bar).
+        gains_path: a ``--gains`` file for every flight, or None for the defaults.
 
     Returns:
         The ``compare.json`` object (see the module docstring).
@@ -144,7 +149,7 @@ def run_compare(mission_path: Path, mission_name: str, controllers: list[str], s
     jobs_list = [(c, s) for s in seeds for c in controllers]
     results: list[RunResult] = []
     with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = [pool.submit(_fly_one, mission_path, c, s, speed, runs_dir) for c, s in jobs_list]
+        futures = [pool.submit(_fly_one, mission_path, c, s, speed, runs_dir, gains_path) for c, s in jobs_list]
         for future in futures:
             result = future.result()
             results.append(result)
@@ -175,6 +180,7 @@ def run_compare(mission_path: Path, mission_name: str, controllers: list[str], s
         "mission_path": str(mission_path),
         "seeds": seeds,
         "speed": speed,
+        "gains": str(gains_path) if gains_path is not None else None,
         "controllers": per_controller,
         "ratios": {"annpd_over_fcu": ratio("annpd", "fcu"), "annpd_over_pid": ratio("annpd", "pid")},
         "paper": PAPER_TABLE1,

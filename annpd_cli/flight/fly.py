@@ -21,7 +21,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from ..control import make_controller
+from ..control import ControllerGains, make_controller
 from ..flightlog import FlightLog, build_summary
 from ..link import Link, LinkError, TransportError, result_name
 from ..mission import Mission, VehicleConfig
@@ -57,6 +57,7 @@ class FlyOptions:
     yes: bool = False
     signing_key: bytes | None = None
     require_signing: bool = False
+    gains: ControllerGains | None = None
     command_line: list[str] = field(default_factory=lambda: list(sys.argv))
 
 
@@ -112,7 +113,7 @@ def fly(options: FlyOptions, say=print, confirm=None, view=None) -> FlightOutcom
             _preflight_real_vehicle(link, mission, options, say, confirm)
 
         hover_thrust = float(link.read_param("MPC_THR_HOVER"))
-        runner.controller = make_controller(options.controller, hover_thrust=hover_thrust, seed=seed)
+        runner.controller = make_controller(options.controller, hover_thrust=hover_thrust, gains=options.gains, seed=seed)
         _expect(link.set_message_interval(mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, mission.rate_hz),
                 "set the LOCAL_POSITION_NED rate")
         first_sample = runner.state.samples
