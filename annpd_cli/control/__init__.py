@@ -2,7 +2,8 @@
 
 Pure, deterministic and I/O-free. ``make_controller(name, hover_thrust, gains, seed)`` builds one;
 ``reset()`` then ``update(t_s, reference, estimate) -> Setpoint`` once per state sample. Gains and
-their derivation from the authors' code: ``annpd_cli.control.gains``.
+their derivation from the authors' code: ``annpd_cli.control.gains``; ``load_gains(path)`` reads
+a TOML file overriding any of them (``gains_file``).
 """
 
 from annpd_cli.control.ann import SlidingModeANN
@@ -20,6 +21,7 @@ from annpd_cli.control.controllers import (
     make_controller,
 )
 from annpd_cli.control.gains import AnnParams, AttitudeParams, AxisGains, ControllerGains
+from annpd_cli.control.gains_file import GainsError, load_gains
 from annpd_cli.control.pid import PidAxis
 
 __all__ = [
@@ -31,11 +33,13 @@ __all__ = [
     "AxisGains",
     "ControllerGains",
     "FcuController",
+    "GainsError",
     "PidAxis",
     "PidPosController",
     "Setpoint",
     "SlidingModeANN",
     "attitude_to_acceleration",
     "euler_to_quaternion",
+    "load_gains",
     "make_controller",
 ]

@@ -11,7 +11,8 @@ import numpy as np
 
 from annpd_cli.control.gains import ANN_WEIGHT_INIT_MAX, ANN_XY_DEFAULT
 
-_HIDDEN_LAYERS = ("code", "logistic")
+HIDDEN_LAYERS = ("code", "logistic")
+"""The hidden-layer modes of ``SlidingModeANN`` (its docstring says what each is)."""
 
 
 class SlidingModeANN:
@@ -96,8 +97,8 @@ class SlidingModeANN:
             raise ValueError("gamma, boundary_layer and alpha_leak must be >= 0")
         if weight_max < ANN_WEIGHT_INIT_MAX:
             raise ValueError(f"weight_max must be >= the initial weights' {ANN_WEIGHT_INIT_MAX}")
-        if hidden not in _HIDDEN_LAYERS:
-            raise ValueError(f"hidden must be one of {_HIDDEN_LAYERS}, got {hidden!r}")
+        if hidden not in HIDDEN_LAYERS:
+            raise ValueError(f"hidden must be one of {HIDDEN_LAYERS}, got {hidden!r}")
         self._n_hidden = int(n_hidden)
         self._alpha0 = float(alpha0)
         self._gamma = float(gamma)
