@@ -274,13 +274,16 @@ def test_a_client_that_does_not_lockstep_flies_at_real_time():
         try:
             say_hello(conn, vehicle.offboard_local_port)   # speaks, but never answers a sample
             hello_s = time.monotonic()
-            assert wait_message(conn, "LOCAL_POSITION_NED", 2.0).time_boot_ms == 0
-            time.sleep(1.5)
+            held_samples = []                              # the t = 0 sample, repeated every 0.1 s
+            while (msg := wait_message(conn, "LOCAL_POSITION_NED", 0.45 - (time.monotonic() - hello_s))):
+                held_samples.append(msg.time_boot_ms)
+            time.sleep(1.0)
             drain(conn)
             attitude = wait_message(conn, "ATTITUDE", 1.0)
             elapsed_s = time.monotonic() - hello_s
         finally:
             conn.close()
+    assert len(held_samples) >= 4 and set(held_samples) == {0}   # at once, then every 0.1 s
     # held 0.5 s at t = 0 for the sample, then real time
     assert attitude.time_boot_ms / 1000.0 == pytest.approx(elapsed_s - 0.5, abs=0.25)
     assert "lockstep fallbacks 1;" in vehicle.stderr_text
