@@ -20,7 +20,12 @@ from annpd_cli.control.controllers import (
     Setpoint,
     make_controller,
 )
-from annpd_cli.control.gains import AnnParams, AttitudeParams, AxisGains, ControllerGains
+from annpd_cli.control.gains import (
+    AnnParams,
+    AttitudeParams,
+    AxisGains,
+    ControllerGains,
+)
 from annpd_cli.control.gains_file import GainsError, load_gains
 from annpd_cli.control.pid import PidAxis
 
