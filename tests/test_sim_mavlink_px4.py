@@ -90,6 +90,13 @@ def test_euler_from_quaternion_zyx():
     assert math.degrees(yaw) == pytest.approx(30.0, abs=1e-3)
 
 
+def test_statustext_chunks():
+    assert px4.statustext_chunks("Armed by external command") == [b"Armed by external command"]
+    assert px4.statustext_chunks("x" * 50) == [b"x" * 50]
+    assert px4.statustext_chunks("x" * 70) == [b"x" * 50, b"x" * 20]
+    assert px4.statustext_chunks("x" * 100) == [b"x" * 50, b"x" * 50, b""]
+
+
 STEP_US = 2000
 
 

@@ -42,7 +42,6 @@ MOTOR_COUNT = 6
 # 0..1 → 0..1000 in SERVO_OUTPUT_RAW and ACTUATOR_OUTPUT_STATUS; a stopped or disarmed rotor reads 0.
 MOTOR_OUTPUT_FULL_SCALE = 1000.0
 STATUSTEXT_RATE_HZ = 20.0           # PX4's STATUSTEXT stream rate (mavlink_main.cpp)
-STATUSTEXT_CHUNK_BYTES = 50
 MAX_DATAGRAM_BYTES = 1472          # one Ethernet frame of UDP payload, for clients off loopback
 _RECV_BYTES = 2048                  # a UDP datagram of MAVLink frames (PX4 uses 2048 too)
 _NAN = float("nan")
@@ -274,10 +273,8 @@ class Endpoint:
 
     def _send_status_texts(self) -> None:
         for severity, text in self._vehicle.pop_status_texts():
-            raw = text.encode("utf-8", errors="replace")
-            chunks = [raw[i:i + STATUSTEXT_CHUNK_BYTES] for i in range(0, max(len(raw), 1), STATUSTEXT_CHUNK_BYTES)]
-            # Texts longer than one message go out in chunks sharing a non-zero id (common.xml).
-            text_id = 0
+            chunks = px4.statustext_chunks(text)
+            text_id = 0   # one message; a chunked text shares a non-zero id
             if len(chunks) > 1:
                 self._statustext_id = self._statustext_id % 0xFFFF + 1
                 text_id = self._statustext_id

@@ -162,3 +162,18 @@ def euler_from_quaternion(w: float, x: float, y: float, z: float) -> tuple[float
     pitch = math.asin(1.0 if sin_pitch > 1.0 else -1.0 if sin_pitch < -1.0 else sin_pitch)
     yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return roll, pitch, yaw
+
+
+STATUSTEXT_CHUNK_BYTES = 50
+
+
+def statustext_chunks(text: str) -> list[bytes]:
+    """The STATUSTEXT.text fields of ``text`` (UTF-8): one, or 50-byte chunks of which the last
+    is shorter, so an exact multiple of 50 gets an empty last chunk (common.xml STATUSTEXT)."""
+    raw = text.encode("utf-8", errors="replace")
+    if len(raw) <= STATUSTEXT_CHUNK_BYTES:
+        return [raw]
+    chunks = [raw[i:i + STATUSTEXT_CHUNK_BYTES] for i in range(0, len(raw), STATUSTEXT_CHUNK_BYTES)]
+    if len(chunks[-1]) == STATUSTEXT_CHUNK_BYTES:
+        chunks.append(b"")
+    return chunks
