@@ -32,6 +32,8 @@ from .runner import MissionRunner
 PREFLIGHT_STREAM_S = 1.0       # vehicle seconds of setpoints before asking for OFFBOARD
 TOUCHDOWN_DISARM_TIMEOUT_S = 10.0
 MIN_BATTERY_PCT = 30.0
+UNREAD_STREAMS = (mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+                  mavlink.MAVLINK_MSG_ID_ODOMETRY)
 
 
 class FlightAborted(RuntimeError):
@@ -112,6 +114,11 @@ def fly(options: FlyOptions, say=print, confirm=None, view=None) -> FlightOutcom
         if not builtin:
             _preflight_real_vehicle(link, mission, options, say, confirm)
 
+        if builtin:
+            # Streams this loop never reads cost the lockstep loop time on both ends; the ground
+            # station link keeps them all.
+            for message_id in UNREAD_STREAMS:
+                link.set_message_interval(message_id, 0.0)
         hover_thrust = float(link.read_param("MPC_THR_HOVER"))
         runner.controller = make_controller(options.controller, hover_thrust=hover_thrust, gains=options.gains, seed=seed)
         _expect(link.set_message_interval(mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, mission.rate_hz),

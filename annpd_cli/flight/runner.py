@@ -11,6 +11,7 @@ runner never blocks; the flight task (:mod:`annpd_cli.flight.fly`) waits on its 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -28,9 +29,9 @@ FAILURE_TYPE_OFF = 1
 GROUND_CONTACT_HEIGHT_M = 0.10
 SPOOL_DOWN_S = 1.0
 # A failure injected by someone else (``annpd fail motor`` from another terminal) shows in the
-# vehicle's SERVO_OUTPUT_RAW: the built-in vehicle reports a stopped rotor as 0 while the others
-# run (outputs 0..1000). Real PX4 reports PWM, where this rule never fires.
-RUNNING_OUTPUT_MIN = 100
+# vehicle's STATUSTEXT: the built-in vehicle says "Failure injected: motor N off" (or "ok", or
+# "all motors"). Motor outputs cannot tell a stopped rotor from one commanded to zero.
+_FAILURE_TEXT = re.compile(r"Failure injected: (?:motor (\d)|(all motors)) (off|ok)")
 
 
 @dataclass(slots=True)
@@ -86,8 +87,7 @@ class MissionRunner:
         self._stream_idle = False
         self._ground_contact_t_s = 0.0
         self._last_thrust = 0.0
-        self._servo_seen_us = -1
-        self._seen_stopped: set[int] = set()
+        self._texts_seen = 0
 
     # ---------------------------------------------------------------- control from the flight task
     def start_mission(self) -> None:
@@ -172,7 +172,7 @@ class MissionRunner:
                 state.ground_contact = True
                 self._ground_contact_t_s = t_s
                 tokens.append("ground_contact")
-        self._watch_motor_outputs(t_s, tokens)
+        self._watch_failure_texts(tokens)
         if landing and not state.touched_down and self.link.status.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND:
             state.touched_down = True
             tokens.append("touchdown")
@@ -182,27 +182,22 @@ class MissionRunner:
         if t_s > plan.duration_s + self.overrun_s:
             state.overran = True
 
-    def _watch_motor_outputs(self, t_s: float, tokens: list[str]) -> None:
-        servo = self.link.messages.get("SERVO_OUTPUT_RAW")
-        if servo is None or not self.link.status.armed or servo.time_usec == self._servo_seen_us:
-            return
-        self._servo_seen_us = servo.time_usec
-        outputs = (servo.servo1_raw, servo.servo2_raw, servo.servo3_raw, servo.servo4_raw, servo.servo5_raw,
-                   servo.servo6_raw)
-        if max(outputs) < RUNNING_OUTPUT_MIN:
-            return
-        for motor, output in enumerate(outputs, start=1):
-            stopped = output == 0
-            if stopped and motor not in self.failed_motors:
-                self.failed_motors.add(motor)
-                tokens.append(f"motor_failure:{motor}")
-            elif not stopped and motor in self.failed_motors and motor in self._seen_stopped:
-                self.failed_motors.discard(motor)
-                tokens.append(f"motor_restore:{motor}")
-            if stopped:
-                self._seen_stopped.add(motor)
-            else:
-                self._seen_stopped.discard(motor)
+    def _watch_failure_texts(self, tokens: list[str]) -> None:
+        texts = self.link.status.status_texts
+        while self._texts_seen < len(texts):
+            _, text = texts[self._texts_seen]
+            self._texts_seen += 1
+            match = _FAILURE_TEXT.search(text)
+            if match is None:
+                continue
+            motors = range(1, 7) if match[2] else (int(match[1]),)
+            for motor in motors:
+                if match[3] == "off" and motor not in self.failed_motors:
+                    self.failed_motors.add(motor)
+                    tokens.append(f"motor_failure:{motor}")
+                elif match[3] == "ok" and motor in self.failed_motors:
+                    self.failed_motors.discard(motor)
+                    tokens.append(f"motor_restore:{motor}")
 
     # ---------------------------------------------------------------- output
     def _send(self, time_boot_ms: int, setpoint, estimate: Estimate) -> None:
