@@ -1,12 +1,15 @@
 """``python -m sim``: run the built-in vehicle in the foreground (docs/contracts.md §2).
 
 Prints one "listening" line to stdout, then only errors; SIGINT or SIGTERM stops it with exit
-status 0 and the endpoint's counters on stderr.
+status 0 and the endpoint's counters on stderr. With ``--exit-with-parent`` it also stops, with
+status 0, once the process that started it has gone and the vehicle is disarmed: an orphaned
+vehicle flies on (its offboard-loss failsafe lands it) rather than vanishing in the air.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import time
@@ -97,6 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="MAVLink 2 signing key file (32 bytes, 64 hex digits, or a passphrase "
                              "hashed with SHA-256 as MAVProxy does): sign everything sent and drop "
                              "what is not signed with it (HEARTBEAT excepted, as PX4)")
+    parser.add_argument("--exit-with-parent", action="store_true",
+                        help="when the process that started the vehicle has gone, fly on until "
+                             "disarmed (the failsafe lands it), then exit 0")
     return parser
 
 
@@ -119,6 +125,23 @@ def link_configs(args: argparse.Namespace) -> tuple[LinkConfig, LinkConfig]:
     return offboard, gcs
 
 
+class _ParentWatch:
+    """Notices that the starting process has gone: ``os.getppid()`` changes when it dies (the
+    vehicle is re-parented to init or a subreaper)."""
+
+    def __init__(self, parent_pid: int) -> None:
+        self.parent_pid = parent_pid
+        self.orphaned = False
+
+    def done(self, vehicle: Vehicle) -> bool:
+        """True once the parent has gone and the vehicle is disarmed: time to exit."""
+        if not self.orphaned and os.getppid() != self.parent_pid:
+            self.orphaned = True
+            print("sim: the process that started the vehicle has gone; flying on until disarmed",
+                  file=sys.stderr, flush=True)
+        return self.orphaned and not vehicle.telemetry().armed
+
+
 class _StopFlag:
     """Set by SIGINT/SIGTERM; the loop notices within MAX_WAIT_S."""
 
@@ -137,6 +160,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SigningKeyError as exc:
         print(f"sim: {exc}", file=sys.stderr)
         return 2
+    parent_watch = _ParentWatch(os.getppid()) if args.exit_with_parent else None
     stop = _StopFlag()
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
@@ -161,7 +185,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     wall_start_s = time.monotonic()
     endpoint.publish()   # the t = 0 state
     try:
-        _run(vehicle, endpoint, clock, stop)
+        _run(vehicle, endpoint, clock, stop, parent_watch)
     finally:
         endpoint.close()
     wall_s = time.monotonic() - wall_start_s
@@ -169,16 +193,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     if endpoint.last_handler_error is not None:
         print(f"sim: last handler error: {endpoint.last_handler_error}", file=sys.stderr, flush=True)
     print(f"sim: stopped at vehicle t={vehicle_s:.3f} s after {wall_s:.3f} s wall "
-          f"({vehicle_s / wall_s if wall_s > 0 else 0.0:.1f}x), lockstep fallbacks {clock.fallbacks}; "
+          f"({vehicle_s / wall_s if wall_s > 0 else 0.0:.1f}x), lockstep fallbacks {clock.fallbacks}, "
+          f"re-engagements {clock.reengagements}; "
           f"{endpoint.counters.summary()}",
           file=sys.stderr, flush=True)
     return 0
 
 
-def _run(vehicle: Vehicle, endpoint: Endpoint, clock: Clock, stop: _StopFlag) -> None:
-    """The one loop: receive, repeat what the clock holds at, step while the clock allows."""
+def _run(vehicle: Vehicle, endpoint: Endpoint, clock: Clock, stop: _StopFlag,
+         parent_watch: _ParentWatch | None) -> None:
+    """The one loop: receive, repeat what the clock holds at, step while the clock allows; until
+    a signal, or until ``parent_watch`` says the orphaned vehicle is done."""
     monotonic = time.monotonic
-    while not stop.stop:
+    while not stop.stop and not (parent_watch is not None and parent_watch.done(vehicle)):
         now = monotonic()
         clock.update(now)
         if clock.take_repeat(now):

@@ -13,7 +13,9 @@ Lockstep, as the contract has it:
    stamped with the sample's ``time_boot_ms`` arrives, then runs as fast as it can to the next
    sample. While holding, the sample is repeated every 0.1 s of wall time.
 3. REALTIME: if the matching setpoint does not come within 0.5 s, the vehicle is paced to the wall
-   clock until a setpoint again matches the latest sample.
+   clock until setpoints again match two consecutive samples (one match may be chance: a client
+   that does not lockstep but stamps setpoints with its own clock must not stall the vehicle for
+   another 0.5 s whenever its stamp happens to equal a sample's).
 
 The first packet does not start vehicle time at once: it starts the 0.5 s wait on the t = 0
 sample. A lockstepping client can therefore configure the vehicle (SET_MESSAGE_INTERVAL, commands)
@@ -63,10 +65,13 @@ class Clock:
         self._speed = 1.0 if config.speed is None else config.speed
         self.steps = 0                       #: physics steps taken since boot
         self.fallbacks = 0                   #: lockstep waits that timed out into real time
+        self.reengagements = 0               #: returns from real time to lockstep
         self._pacing = Pacing.BOOT if self._lockstep else Pacing.REALTIME
         self._anchor_wall_s = wall_s
         self._anchor_steps = 0
         self._latest_sample_ms: int | None = None
+        self._previous_sample_ms: int | None = None   # the sample sent before the latest
+        self._matched_sample_ms: int | None = None    # the latest sample answered in REALTIME
         self._pending_sample_ms: int | None = None   # the sample the vehicle holds at
         self._deadline_s = 0.0
         self._next_repeat_s = wall_s + config.boot_repeat_s
@@ -96,6 +101,7 @@ class Clock:
 
     def on_sample(self, time_ms: int, wall_s: float) -> None:
         """A state sample (LOCAL_POSITION_NED of the lockstep link) stamped ``time_ms`` was sent."""
+        self._previous_sample_ms = self._latest_sample_ms
         self._latest_sample_ms = time_ms
         if self._pacing is Pacing.LOCKSTEP:
             self._hold(wall_s)
@@ -107,7 +113,10 @@ class Clock:
         if self._pacing is Pacing.LOCKSTEP and self._pending_sample_ms == time_ms:
             self._pending_sample_ms = None
         elif self._pacing is Pacing.REALTIME:
-            self._pacing = Pacing.LOCKSTEP   # engaged again; it holds at the next sample
+            if self._matched_sample_ms is not None and self._matched_sample_ms == self._previous_sample_ms:
+                self._pacing = Pacing.LOCKSTEP   # engaged again; it holds at the next sample
+                self.reengagements += 1
+            self._matched_sample_ms = time_ms
 
     def on_step(self) -> None:
         """The vehicle advanced one physics step."""
@@ -119,6 +128,7 @@ class Clock:
                 and wall_s >= self._deadline_s):
             self._pacing = Pacing.REALTIME
             self._pending_sample_ms = None
+            self._matched_sample_ms = None
             self.fallbacks += 1
             self._anchor(wall_s)
         if self._pacing is Pacing.REALTIME:

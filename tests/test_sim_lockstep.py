@@ -91,11 +91,32 @@ def test_fallback_to_real_time_after_half_a_second_and_reengage():
     clock.on_sample(100, 0.6)
     clock.on_setpoint(98, 0.6)          # not the latest sample: stays real time
     assert clock.pacing is Pacing.REALTIME
-    clock.on_setpoint(100, 0.6)         # matches: engaged again, holds at the next sample
-    assert clock.pacing is Pacing.LOCKSTEP and clock.may_step(0.6)
-    clock.on_step()
+    clock.on_setpoint(100, 0.6)         # one match may be chance: still real time
+    assert clock.pacing is Pacing.REALTIME
     clock.on_sample(102, 0.6)
+    clock.on_setpoint(102, 0.6)         # the next sample matches too: engaged, holds at the next one
+    assert clock.pacing is Pacing.LOCKSTEP and clock.may_step(0.6)
+    assert clock.reengagements == 1
+    clock.on_step()
+    clock.on_sample(104, 0.6)
     assert not clock.may_step(0.6)
+
+
+def test_a_single_chance_match_does_not_reengage():
+    """A client stamping setpoints with its own clock matches a sample now and then, never two
+    consecutive ones: the vehicle stays at real time instead of stalling 0.5 s at each match."""
+    clock = lockstep_clock(0.0)
+    clock.on_client_packet(0.0)
+    clock.update(0.5)
+    assert clock.pacing is Pacing.REALTIME
+    for sample_ms in range(20, 400, 20):
+        clock.on_sample(sample_ms, 0.6)
+        if sample_ms % 60 == 0:         # every third sample matches by chance
+            clock.on_setpoint(sample_ms, 0.6)
+        else:
+            clock.on_setpoint(sample_ms + 7, 0.6)
+        assert clock.pacing is Pacing.REALTIME
+    assert clock.fallbacks == 1 and clock.reengagements == 0
 
 
 def test_real_time_and_speed_factor_pacing():
@@ -261,7 +282,7 @@ def test_pymavlink_lockstep_flight_is_fast_and_deterministic():
         assert report["hold_z_m"] < -2.0, report
         assert report["servo1_us"] == 0, report
         assert report["returncode"] == 0, report
-        assert "lockstep fallbacks 0;" in report["exit_line"], report   # the client never made it wait 0.5 s
+        assert "lockstep fallbacks 0," in report["exit_line"], report   # the client never made it wait 0.5 s
         assert report["realtime_factor"] > 3.0, report
     intervals = {b[0] - a[0] for a, b in itertools.pairwise(samples_a[1:])}
     assert intervals == {20}                       # 50 Hz samples after SET_MESSAGE_INTERVAL, none lost
@@ -286,4 +307,4 @@ def test_a_client_that_does_not_lockstep_flies_at_real_time():
     assert len(held_samples) >= 4 and set(held_samples) == {0}   # at once, then every 0.1 s
     # held 0.5 s at t = 0 for the sample, then real time
     assert attitude.time_boot_ms / 1000.0 == pytest.approx(elapsed_s - 0.5, abs=0.25)
-    assert "lockstep fallbacks 1;" in vehicle.stderr_text
+    assert "lockstep fallbacks 1, re-engagements 0;" in vehicle.stderr_text

@@ -23,6 +23,7 @@ class EndpointCounters:
     handler_errors: int = 0  #: a handler raised on odd content; the message was dropped
     sent: int = 0            #: messages sent
     send_errors: int = 0     #: sendto failures (no listener, buffer full)
+    gcs_link_lost: int = 0   #: times the GCS heartbeat stopped for the data-link-loss timeout
 
     def summary(self) -> str:
         """One line ``name=value ...`` of all counters."""

@@ -42,6 +42,8 @@ MOTOR_COUNT = 6
 # 0..1 → 0..1000 in SERVO_OUTPUT_RAW and ACTUATOR_OUTPUT_STATUS; a stopped or disarmed rotor reads 0.
 MOTOR_OUTPUT_FULL_SCALE = 1000.0
 STATUSTEXT_RATE_HZ = 20.0           # PX4's STATUSTEXT stream rate (mavlink_main.cpp)
+DATALINK_LOSS_TIMEOUT_S = 10.0      # PX4 COM_DL_LOSS_T default: GCS heartbeat gap that is a loss
+SEVERITY_INFO = 6                   # MAV_SEVERITY_INFO: Commander reports the loss with mavlink_log_info
 MAX_DATAGRAM_BYTES = 1472          # one Ethernet frame of UDP payload, for clients off loopback
 _RECV_BYTES = 2048                  # a UDP datagram of MAVLink frames (PX4 uses 2048 too)
 _NAN = float("nan")
@@ -151,12 +153,16 @@ class Endpoint:
     ``vehicle``: the facade; ``links``: link configurations (the first is the offboard link, the
     only one whose LOCAL_POSITION_NED samples and setpoints drive the lockstep ``clock``);
     ``sysid``: MAV_SYS_ID; ``signing_key``: 32 bytes to sign and require MAVLink 2 signatures on
-    every link, None for none. Call :meth:`publish` after every physics step, :meth:`poll` to
-    receive, :meth:`repeat` when the clock asks for it.
+    every link, None for none; ``datalink_loss_timeout_s``: vehicle seconds without a GCS
+    HEARTBEAT (from any link) after which the ground-station link counts as lost. As PX4 with its
+    default NAV_DLL_ACT = 0 the loss is only reported (STATUSTEXT) and counted, never acted on.
+    Call :meth:`publish` after every physics step, :meth:`poll` to receive, :meth:`repeat` when
+    the clock asks for it.
     """
 
     def __init__(self, vehicle: Vehicle, links: Sequence[LinkConfig], clock: Clock, sysid: int,
-                 signing_key: bytes | None = None) -> None:
+                 signing_key: bytes | None = None,
+                 datalink_loss_timeout_s: float = DATALINK_LOSS_TIMEOUT_S) -> None:
         self.counters = EndpointCounters()
         #: The message type and exception of the last handler that raised (for the exit report).
         self.last_handler_error: str | None = None
@@ -176,6 +182,10 @@ class Endpoint:
         self._statustext_steps = max(1, round(1e6 / STATUSTEXT_RATE_HZ / self._step_us))
         self._next_statustext_step = 0
         self._statustext_id = 0
+        self._own_status_texts: list[tuple[int, str]] = []   # the endpoint's own (data link)
+        self._datalink_loss_us = int(round(datalink_loss_timeout_s * 1e6))
+        self._gcs_heartbeat_us: int | None = None   # vehicle time of the last GCS HEARTBEAT
+        self._gcs_lost = False
         self._builders: dict[int, Callable[[mavlink.MAVLink, Telemetry], mavlink.MAVLink_message]] = {
             ids.HEARTBEAT: self._heartbeat,
             ids.SYS_STATUS: self._sys_status,
@@ -192,6 +202,7 @@ class Endpoint:
             ids.ACTUATOR_OUTPUT_STATUS: self._actuator_output_status,
         }
         self._handlers: dict[int, Callable[[Link, mavlink.MAVLink_message], None]] = {
+            mavlink.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
             mavlink.MAVLINK_MSG_ID_COMMAND_LONG: self._on_command_long,
             mavlink.MAVLINK_MSG_ID_COMMAND_INT: self._on_command_int,
             mavlink.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode,
@@ -234,6 +245,7 @@ class Endpoint:
             self._heartbeat_now(revision, self._vehicle.telemetry(), step)
         if step >= self._next_statustext_step:
             self._next_statustext_step = step + self._statustext_steps
+            self._check_datalink()
             self._send_status_texts()
         telemetry = None   # built only when a stream is due (most steps send nothing)
         for link in self.links:
@@ -271,8 +283,22 @@ class Endpoint:
         for msg_id in link.schedule.streamed_ids():
             link.send(self._builders[msg_id](link.mav, telemetry))
 
+    def _check_datalink(self) -> None:
+        """Commander's GCS data link check (Commander.cpp, "GCS data link loss failsafe"): report
+        the loss once, in vehicle time as PX4 SITL's lockstep hrt time."""
+        last_us = self._gcs_heartbeat_us
+        if (not self._gcs_lost and last_us is not None
+                and self._vehicle.time_us - last_us > self._datalink_loss_us):
+            self._gcs_lost = True
+            self.counters.gcs_link_lost += 1
+            self._own_status_texts.append((SEVERITY_INFO, "Connection to ground station lost"))
+
     def _send_status_texts(self) -> None:
-        for severity, text in self._vehicle.pop_status_texts():
+        texts = self._vehicle.pop_status_texts()
+        if self._own_status_texts:
+            texts = [*texts, *self._own_status_texts]
+            self._own_status_texts.clear()
+        for severity, text in texts:
             chunks = px4.statustext_chunks(text)
             text_id = 0   # one message; a chunked text shares a non-zero id
             if len(chunks) > 1:
@@ -455,6 +481,18 @@ class Endpoint:
         if not ok:
             self.counters.off_target += 1
         return ok
+
+    def _on_heartbeat(self, link: Link, msg: mavlink.MAVLink_message) -> None:
+        # Only a ground station's heartbeat keeps the GCS data link alive (PX4's telemetry_status
+        # heartbeat_type_gcs); other components' heartbeats are of no use here.
+        if msg.type != mavlink.MAV_TYPE_GCS:
+            self.counters.ignored += 1
+            return
+        self._gcs_heartbeat_us = self._vehicle.time_us
+        if self._gcs_lost:
+            self._gcs_lost = False
+            self._own_status_texts.append((SEVERITY_INFO, "Data link regained"))
+        self.counters.handled += 1
 
     # ---- commands ---------------------------------------------------------------------------
 
