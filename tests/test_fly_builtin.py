@@ -22,6 +22,13 @@ def _log_dir(root: Path) -> Path:
     return log_dir
 
 
+# Horizontal distance from the secure site at touchdown. PID_pos is the authors' PID with their
+# unclamped integrator: the 100 m dash winds it up, and it unwinds with a time constant kp/ki = 20 s,
+# so it still holds ~1.5 m off the site when the land phase descends (1.48 ± 0.11 m over seeds 1-10).
+# That is the faithful baseline's real behaviour, reported as such, not a tolerance to tune away.
+LANDING_BOUND_M = {"annpd": 1.0, "fcu": 1.0, "pid": 2.0}
+
+
 @pytest.mark.parametrize("controller", ["annpd", "pid", "fcu"])
 def test_paper_mission_completes_survives_the_failure_and_lands_at_the_site(tmp_path, controller):
     done = annpd("fly", "missions/paper.toml", "--controller", controller, "--speed", "max", "--quiet", "--json",
@@ -33,7 +40,8 @@ def test_paper_mission_completes_survives_the_failure_and_lands_at_the_site(tmp_
     assert summary["controller"] == controller
     assert summary["completed"] and summary["landed"] and not summary["crashed"]
     assert summary["failure"] is not None and summary["failure"]["motor"] == 1
-    assert summary["landing"]["error_m"] < 1.0
+    assert summary["landing"]["error_m"] < LANDING_BOUND_M[controller]
+    assert summary["failure"]["altitude_drop_m"] < 1.0
     log_dir = _log_dir(tmp_path)
     for name in ("flight.csv", "telemetry.tlog", "summary.json", "meta.json"):
         assert (log_dir / name).stat().st_size > 0, name

@@ -2,17 +2,17 @@
 
 1. Start the built-in vehicle (no ``--connect``) or open the link to the given autopilot.
 2. Wait for its heartbeat; on a real vehicle run the preflight checks and ask for confirmation.
-3. Read ``MPC_THR_HOVER``, build the controller, ask for LOCAL_POSITION_NED at the mission's rate.
-4. Stream setpoints for 1 s of vehicle time (PX4 refuses OFFBOARD without them), switch to OFFBOARD, arm.
-5. Fly the phases; the runner fires the timed events; touchdown comes from EXTENDED_SYS_STATE.
-6. Disarm, write ``summary.json``, stop the built-in vehicle.
+3. The runner's checklist, one step per state sample: LOCAL_POSITION_NED at the mission's rate, read
+   ``MPC_THR_HOVER`` and build the controller, stream setpoints for 1 s of vehicle time (PX4 refuses
+   OFFBOARD without them), switch to OFFBOARD, arm.
+4. Fly the phases; the runner fires the timed events; touchdown comes from EXTENDED_SYS_STATE.
+5. Disarm, write ``summary.json``, stop the built-in vehicle.
 Ctrl-C commands AUTO.LAND (hold when already landed) and stops streaming; a lost heartbeat leaves
 the vehicle to its own failsafe. The log is written row by row throughout.
 """
 
 from __future__ import annotations
 
-import math
 import sys
 import tempfile
 from contextlib import ExitStack
@@ -27,17 +27,11 @@ from ..link import Link, LinkError, TransportError, result_name
 from ..mission import Mission, VehicleConfig
 from .builtin_vehicle import (OFFBOARD_REMOTE_BASE, BuiltinVehicle, VehicleStartError, candidate_instances,
                               vehicle_ports_free)
-from .runner import MissionRunner
+from .runner import FlightAborted, MissionRunner
 
-PREFLIGHT_STREAM_S = 1.0       # vehicle seconds of setpoints before asking for OFFBOARD
+PREFLIGHT_TIMEOUT_S = 30.0     # wall seconds from the heartbeat to armed in OFFBOARD
 TOUCHDOWN_DISARM_TIMEOUT_S = 10.0
 MIN_BATTERY_PCT = 30.0
-UNREAD_STREAMS = (mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
-                  mavlink.MAVLINK_MSG_ID_ODOMETRY)
-
-
-class FlightAborted(RuntimeError):
-    """The flight could not start or had to stop; the message is one line."""
 
 
 class FlightInterrupted(FlightAborted):
@@ -104,43 +98,24 @@ def fly(options: FlyOptions, say=print, confirm=None, view=None) -> FlightOutcom
                         require_signing=options.require_signing)
             stack.callback(link.close)
         # Answer every state sample from the very first one: a lockstepping vehicle then advances
-        # only with us, from t = 0, which is what makes flights repeatable to the bit.
-        runner = MissionRunner(link, mission.plan, None, "position" if options.controller == "fcu" else "attitude",
-                               log=log, geofence=mission.geofence, view=view)
+        # only with us, from t = 0; the runner's checklist does the rest at sample-chosen instants.
+        runner = MissionRunner(
+            link, mission,
+            lambda hover: make_controller(options.controller, hover_thrust=hover, gains=options.gains, seed=seed),
+            "position" if options.controller == "fcu" else "attitude",
+            log=log, view=view, quiet_streams=builtin, wait_for_go=not builtin)
         link.sample_handler = runner.on_sample
         status = link.wait_heartbeat(timeout_s=20.0 if builtin else 10.0)
         if status.autopilot != mavlink.MAV_AUTOPILOT_PX4:
             raise FlightAborted(f"the autopilot on {url} is not PX4 (MAV_AUTOPILOT {status.autopilot}); annpd flies PX4 only")
         if not builtin:
             _preflight_real_vehicle(link, mission, options, say, confirm)
-
-        if builtin:
-            # Streams this loop never reads cost the lockstep loop time on both ends; the ground
-            # station link keeps them all.
-            for message_id in UNREAD_STREAMS:
-                link.set_message_interval(message_id, 0.0)
-        hover_thrust = float(link.read_param("MPC_THR_HOVER"))
-        runner.controller = make_controller(options.controller, hover_thrust=hover_thrust, gains=options.gains, seed=seed)
-        _expect(link.set_message_interval(mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, mission.rate_hz),
-                "set the LOCAL_POSITION_NED rate")
-        first_sample = runner.state.samples
-        needed = math.ceil(PREFLIGHT_STREAM_S * mission.rate_hz)
-        link.wait_until(lambda: runner.state.samples - first_sample >= needed, 10.0, "state samples from the vehicle")
-
+            runner.go()
         try:
-            _expect(link.set_mode("OFFBOARD"), "switch to OFFBOARD")
-            _expect(link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1), "arm")
-            link.wait_until(lambda: link.status.armed and link.status.mode == "OFFBOARD", 5.0,
-                            "the heartbeat to show OFFBOARD and armed")
+            link.wait_until(lambda: runner.state.started, PREFLIGHT_TIMEOUT_S, "the vehicle to arm in OFFBOARD")
             say(f"armed in OFFBOARD: flying {mission.name} with {options.controller}")
-            runner.start_mission()
-            _fly_to_touchdown(link, runner, options)
-            runner.stream_idle()
-            _expect(link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0), "disarm")
-            link.wait_until(lambda: not link.status.armed, TOUCHDOWN_DISARM_TIMEOUT_S, "the vehicle to disarm")
-            # One more row, so that the log itself shows the vehicle disarmed on the ground.
-            samples = runner.state.samples
-            link.wait_until(lambda: runner.state.samples > samples, 5.0, "a state sample after disarming")
+            _fly_to_touchdown(link, runner)
+            link.wait_until(lambda: runner.state.finished, TOUCHDOWN_DISARM_TIMEOUT_S, "the vehicle to disarm")
         except KeyboardInterrupt:
             _land_or_hold(link, runner, say)
             raise FlightInterrupted(f"interrupted: the vehicle was told to {'hold' if runner.state.touched_down else 'land'}; "
@@ -202,7 +177,7 @@ def _start_builtin_vehicle(options: FlyOptions, seed: int, log) -> tuple[Link, B
     raise VehicleStartError(f"cannot start the built-in vehicle on {where}: its UDP ports are in use")
 
 
-def _fly_to_touchdown(link: Link, runner: MissionRunner, options: FlyOptions) -> None:
+def _fly_to_touchdown(link: Link, runner: MissionRunner) -> None:
     state = runner.state
     while not state.touched_down:
         link.pump(0.05)
@@ -228,11 +203,6 @@ def _land_or_hold(link: Link, runner: MissionRunner, say) -> None:
         say(f"interrupted: {mode} {result_name(result).lower()}")
     except LinkError as exc:
         say(f"interrupted: could not command {mode}: {exc}")
-
-
-def _expect(result: int, what: str) -> None:
-    if result != mavlink.MAV_RESULT_ACCEPTED:
-        raise FlightAborted(f"the vehicle refused to {what}: {result_name(result)}")
 
 
 def _preflight_real_vehicle(link: Link, mission: Mission, options: FlyOptions, say, confirm) -> None:

@@ -3,9 +3,15 @@
 :class:`MissionRunner` is driven by the link (``Link.sample_handler``): every new LOCAL_POSITION_NED
 from the vehicle becomes an :class:`~annpd_cli.state.Estimate`, the mission plan gives the reference
 at that instant of mission time, the controller gives the setpoint, and the setpoint goes back
-stamped with the sample's ``time_boot_ms`` (which the built-in vehicle's lockstep waits for). Timed
-events (motor failures) are sent just before the setpoint of the sample at which they fall due. The
-runner never blocks; the flight task (:mod:`annpd_cli.flight.fly`) waits on its flags.
+stamped with the sample's ``time_boot_ms`` (which the built-in vehicle's lockstep waits for).
+
+Everything the runner tells the vehicle goes out just before the setpoint of a sample chosen by the
+samples alone, never by the wall clock: the checklist before and after the mission (stream rates,
+the hover thrust, OFFBOARD, arm, and after touchdown disarm) is a generator advanced once per
+sample, each step waiting for the previous one's answer, which a lockstepping vehicle always sends
+before its next sample; timed events (motor failures) go out at the sample at which they fall due.
+That is what makes a lockstep flight repeatable to the bit. The runner never blocks; the flight
+task (:mod:`annpd_cli.flight.fly`) waits on its flags.
 """
 
 from __future__ import annotations
@@ -16,7 +22,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from ..link import Link, landed_state_name
+from ..link import Link, landed_state_name, px4, result_name
 from ..state import Estimate, Reference
 
 FAILURE_UNIT_SYSTEM_MOTOR = 101
@@ -32,6 +38,16 @@ SPOOL_DOWN_S = 1.0
 # vehicle's STATUSTEXT: the built-in vehicle says "Failure injected: motor N off" (or "ok", or
 # "all motors"). Motor outputs cannot tell a stopped rotor from one commanded to zero.
 _FAILURE_TEXT = re.compile(r"Failure injected: (?:motor (\d)|(all motors)) (off|ok)")
+PREFLIGHT_STREAM_S = 1.0  # vehicle seconds of setpoints before asking for OFFBOARD (PX4 wants a stream)
+PARAM_RETRY_SAMPLES = 25  # ask again for a parameter after this many samples without an answer
+# Streams the loop never reads: turned off on the built-in vehicle, where they cost lockstep time on
+# both ends (the ground-station link keeps them all).
+UNREAD_STREAMS = (mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+                  mavlink.MAVLINK_MSG_ID_ODOMETRY)
+
+
+class FlightAborted(RuntimeError):
+    """The flight could not start or had to stop; the message is one line."""
 
 
 @dataclass(slots=True)
@@ -39,6 +55,7 @@ class RunnerState:
     """What the flight task watches (all times are mission time, seconds)."""
 
     samples: int = 0
+    armed_in_offboard: bool = False
     started: bool = False
     t_s: float = -math.inf
     phase: int = 0
@@ -46,61 +63,110 @@ class RunnerState:
     touched_down: bool = False
     geofence_breached: bool = False
     overran: bool = False
+    finished: bool = False
     last_error_m: float = 0.0
 
 
 class MissionRunner:
-    """Per-sample control, logging and event timing for one flight.
+    """Per-sample control, logging, event timing and the checklist of one flight.
 
     Args:
-        link: the link; the runner sends setpoints and event commands on it.
-        plan_factory: ``mission.plan``; called with the start position at mission t = 0.
-        controller: an ``annpd_cli.control`` controller (``reset()``, ``update(t_s, ref, est)``); may be
-            set later, before ``start_mission`` (until then the runner streams idle setpoints).
+        link: the link; the runner sends setpoints, commands and event commands on it.
+        mission: the validated mission (its plan is made at t = 0, from where the vehicle stands).
+        controller_factory: ``controller_factory(hover_thrust) -> controller`` (``reset()``,
+            ``update(t_s, reference, estimate) -> Setpoint``), called once ``MPC_THR_HOVER`` is read.
         setpoint_kind: "attitude" or "position": what the controller sends, and so what the idle
             setpoints before the mission and after touchdown are.
         log: a ``FlightLog`` (``write_row(values)``) or ``None``.
-        geofence: object with ``contains(position_ned_m) -> bool`` or ``None``.
-        overrun_s: abort margin after the plan's duration, in mission seconds.
         view: optional callable ``view(runner, estimate, reference, setpoint)`` for the live display.
+        quiet_streams: turn off the streams the loop does not read (the built-in vehicle).
+        wait_for_go: hold the checklist until :meth:`go` (a real vehicle: checks and confirmation first).
+        overrun_s: abort margin after the plan's duration, in mission seconds.
     """
 
-    def __init__(self, link: Link, plan_factory, controller, setpoint_kind: str, log=None, geofence=None,
-                 overrun_s: float = 60.0, view=None, fire_events: bool = True) -> None:
+    def __init__(self, link: Link, mission, controller_factory, setpoint_kind: str, log=None, view=None,
+                 quiet_streams: bool = False, wait_for_go: bool = False, overrun_s: float = 60.0) -> None:
         self.link = link
+        self.mission = mission
+        self.controller_factory = controller_factory
         self.setpoint_kind = setpoint_kind
-        self.plan_factory = plan_factory
-        self.controller = controller
         self.log = log
-        self.geofence = geofence
-        self.overrun_s = overrun_s
         self.view = view
-        self.fire_events = fire_events
+        self.geofence = mission.geofence
+        self.overrun_s = overrun_s
+        self.quiet_streams = quiet_streams
         self.state = RunnerState()
+        self.controller = None
         self.plan = None
         self.start_position_ned_m = None
         self.failed_motors: set[int] = set()
         self.event_log: list[tuple[float, str]] = []
-        self._start_requested = False
+        self._go = not wait_for_go
+        self._checklist = self._flight_checklist()
+        self._estimate: Estimate | None = None
         self._t0_s = 0.0
         self._events: list = []
-        self._stream_idle = False
         self._ground_contact_t_s = 0.0
         self._last_thrust = 0.0
         self._texts_seen = 0
 
-    # ---------------------------------------------------------------- control from the flight task
-    def start_mission(self) -> None:
-        """Make the next sample mission t = 0 (call once OFFBOARD and armed are confirmed)."""
-        self._start_requested = True
+    def go(self) -> None:
+        """Let the checklist start (it starts at once unless ``wait_for_go``)."""
+        self._go = True
 
-    def stream_idle(self) -> None:
-        """Stop controlling: stream idle setpoints (zero thrust / hold) until the link stops calling us."""
-        self._stream_idle = True
+    # ---------------------------------------------------------------- the checklist
+    def _flight_checklist(self):
+        """Before and after the mission, one step per sample: a generator the sample handler advances."""
+        link = self.link
+        while not self._go:
+            yield
+        yield from self._command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+                                 1e6 / self.mission.rate_hz, what="set the LOCAL_POSITION_NED rate")
+        if self.quiet_streams:
+            for message_id in UNREAD_STREAMS:
+                yield from self._command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, message_id, -1.0,
+                                         what=f"turn off stream {message_id}")
+        hover_thrust = yield from self._read_param("MPC_THR_HOVER")
+        self.controller = self.controller_factory(float(hover_thrust))
+        for _ in range(math.ceil(PREFLIGHT_STREAM_S * self.mission.rate_hz)):
+            yield
+        main, sub = px4.mode_ids("OFFBOARD")
+        yield from self._command(mavlink.MAV_CMD_DO_SET_MODE, px4.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub,
+                                 what="switch to OFFBOARD")
+        yield from self._command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, what="arm")
+        while not (link.status.armed and link.status.mode == "OFFBOARD"):
+            yield
+        self.state.armed_in_offboard = True
+        self._begin(self._estimate)  # mission t = 0 is this sample
+        while not self.state.touched_down:
+            yield
+        yield from self._command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, what="disarm")
+        while link.status.armed:
+            yield
+        yield  # one more row, so that the log itself shows the vehicle disarmed on the ground
+        self.state.finished = True
+
+    def _command(self, command: int, *params: float, what: str):
+        pending = self.link.send_command(command, *params, before_next_setpoint=True)
+        while not pending.done:
+            yield
+        if not pending.accepted:
+            raise FlightAborted(f"the vehicle refused to {what}: {result_name(pending.result)}")
+
+    def _read_param(self, name: str):
+        while name not in self.link.params:
+            self.link.request_param(name)
+            for _ in range(PARAM_RETRY_SAMPLES):
+                yield
+                if name in self.link.params:
+                    break
+        return self.link.params[name]
 
     # ---------------------------------------------------------------- the sample handler
     def on_sample(self, msg) -> None:
         """Handle one LOCAL_POSITION_NED: estimate → reference → setpoint → log row."""
+        if self.state.finished:  # the log ends at the first row after disarming, whatever the timing
+            return
         link = self.link
         attitude = link.messages.get("ATTITUDE_QUATERNION")
         q = (attitude.q1, attitude.q2, attitude.q3, attitude.q4) if attitude is not None else (1.0, 0.0, 0.0, 0.0)
@@ -108,10 +174,16 @@ class MissionRunner:
         estimate = Estimate(t_vehicle_s, (msg.x, msg.y, msg.z), (msg.vx, msg.vy, msg.vz), q)
         state = self.state
         state.samples += 1
+        self._estimate = estimate
         events: list[str] = []
-
-        if self._start_requested and not state.started:
-            self._begin(estimate)
+        if self._checklist is not None:
+            try:
+                next(self._checklist)
+            except StopIteration:
+                self._checklist = None
+            except BaseException:
+                self._checklist = None
+                raise
         if state.started:
             t_s = t_vehicle_s - self._t0_s
             state.t_s = t_s
@@ -123,7 +195,7 @@ class MissionRunner:
             reference = Reference(estimate.position_ned_m)
             t_s = -math.inf
 
-        flying = state.started and not self._stream_idle and not state.touched_down and (
+        flying = state.started and not state.touched_down and (
             not state.ground_contact or self.setpoint_kind == "position")
         if flying:
             setpoint = self.controller.update(t_vehicle_s, reference, estimate)
@@ -142,8 +214,8 @@ class MissionRunner:
 
     def _begin(self, estimate: Estimate) -> None:
         self.start_position_ned_m = estimate.position_ned_m
-        self.plan = self.plan_factory(estimate.position_ned_m)
-        self._events = list(self.plan.events) if self.fire_events else []
+        self.plan = self.mission.plan(estimate.position_ned_m)
+        self._events = list(self.plan.events)
         self._t0_s = estimate.t_s
         self.controller.reset()
         self.state.started = True
@@ -209,13 +281,13 @@ class MissionRunner:
             self.link.send_position_target(time_boot_ms, position, setpoint.velocity_ned_mps, setpoint.yaw_rad)
 
     def _send_idle(self, time_boot_ms: int, t_s: float, estimate: Estimate, reference: Reference) -> None:
-        """Not flying: before the mission, after ground contact or touchdown, or when told to stop."""
+        """Not flying: before the mission, or after ground contact or touchdown."""
         if self.setpoint_kind == "position":
             target = estimate.position_ned_m if self.state.touched_down or not self.state.started else reference.position_ned_m
             self.link.send_position_target(time_boot_ms, target, None, reference.yaw_rad)
             return
         thrust = 0.0
-        if self.state.ground_contact and not self.state.touched_down and not self._stream_idle:
+        if self.state.ground_contact and not self.state.touched_down:
             thrust = self._last_thrust * max(0.0, 1.0 - (t_s - self._ground_contact_t_s) / SPOOL_DOWN_S)
         self.link.send_attitude_target(time_boot_ms, _level_q(reference.yaw_rad), thrust)
 

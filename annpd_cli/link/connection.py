@@ -158,7 +158,7 @@ class Link:
         self._last_sample_ms: int | None = None
         self._commands: list[PendingCommand] = []
         self._outbox: list[PendingCommand] = []
-        self._params: dict[str, float | int] = {}
+        self.params: dict[str, float | int] = {}  # every PARAM_VALUE heard, decoded
         self._next_heartbeat_wall_s = 0.0
         self._poll = select.poll()
         self._poll.register(self.transport.fileno(), select.POLLIN)
@@ -211,7 +211,7 @@ class Link:
         elif msg_type == "COMMAND_ACK":
             self._on_command_ack(msg)
         elif msg_type == "PARAM_VALUE":
-            self._params[msg.param_id] = decode_param_value(msg)
+            self.params[msg.param_id] = decode_param_value(msg)
         elif msg_type == "EXTENDED_SYS_STATE":
             self.status.landed_state = msg.landed_state
         elif msg_type == "STATUSTEXT":
@@ -334,24 +334,28 @@ class Link:
             self._transmit(pending)
 
     # ------------------------------------------------------------------ helpers
+    def request_param(self, name: str) -> None:
+        """Ask for one parameter by name (PARAM_REQUEST_READ); its value lands in ``params``."""
+        self.params.pop(name, None)
+        self.mav.param_request_read_send(self.target_system, self.target_component, name.encode(), -1)
+
     def read_param(self, name: str, timeout_s: float = 3.0) -> float | int:
-        """Read one parameter by name (PARAM_REQUEST_READ, retried every 0.5 s).
+        """Read one parameter by name, waiting for it (PARAM_REQUEST_READ, retried every 0.5 s).
 
         Raises:
             LinkTimeout: no PARAM_VALUE for ``name`` arrived.
         """
-        self._params.pop(name, None)
         deadline = time.monotonic() + timeout_s
-        while name not in self._params:
+        self.request_param(name)
+        while name not in self.params:
             if time.monotonic() >= deadline:
                 raise LinkTimeout(f"timed out after {timeout_s:g} s reading parameter {name}")
-            self.mav.param_request_read_send(self.target_system, self.target_component, name.encode(), -1)
             retry_at = min(deadline, time.monotonic() + PARAM_RETRY_S)
             try:
-                self.wait_until(lambda: name in self._params, max(0.0, retry_at - time.monotonic()), name)
+                self.wait_until(lambda: name in self.params, max(0.0, retry_at - time.monotonic()), name)
             except LinkTimeout:
-                continue
-        return self._params[name]
+                self.request_param(name)
+        return self.params[name]
 
     def set_message_interval(self, message_id: int, rate_hz: float) -> int:
         """Ask for a stream rate (MAV_CMD_SET_MESSAGE_INTERVAL); ``rate_hz`` ≤ 0 disables it."""
