@@ -20,6 +20,7 @@ import os
 import re
 import selectors
 import signal
+import struct
 import subprocess
 import sys
 import tempfile
@@ -146,3 +147,158 @@ def say_hello(conn: mavutil.mavfile, vehicle_port: int) -> None:
     of at its next once-a-second repeat."""
     heartbeat = conn.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
     conn.port.sendto(heartbeat.pack(conn.mav), ("127.0.0.1", vehicle_port))
+
+
+def exit_counters(stderr_text: str) -> dict[str, int]:
+    """The endpoint counters of the vehicle's exit line (``name=value ...`` after the last ``; ``)."""
+    line = next(line for line in reversed(stderr_text.splitlines()) if line.startswith("sim: stopped at"))
+    return {name: int(value) for name, value in (kv.split("=") for kv in line.split("; ")[-1].split())}
+
+
+# ---- a lockstepping pymavlink client (contracts §3) -----------------------------------------------
+
+IDENTITY_Q = [1.0, 0.0, 0.0, 0.0]
+ATTITUDE_ONLY_MASK = 7    # ignore body rates: attitude + thrust, as MAVSDK's set_attitude
+POSITION_ONLY_MASK = 0b110111111000   # SET_POSITION_TARGET_LOCAL_NED: position, yaw ignored
+
+
+class LockstepClient:
+    """One control step per new LOCAL_POSITION_NED sample, each setpoint stamped with the sample's
+    ``time_boot_ms``; commands sent between steps, each waiting for its ACK."""
+
+    def __init__(self, conn, sysid: int) -> None:
+        self.conn = conn
+        self.sysid = sysid
+        self.samples: list[tuple] = []
+        self.armed = False
+        self.landed_state = None
+        self.servo1_us = None
+        self.custom_mode = None
+        self.status_texts: list[str] = []
+
+    def _track(self, msg) -> None:
+        kind = msg.get_type()
+        if kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
+            self.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            self.custom_mode = msg.custom_mode
+        elif kind == "EXTENDED_SYS_STATE":
+            self.landed_state = msg.landed_state
+        elif kind == "SERVO_OUTPUT_RAW":
+            self.servo1_us = msg.servo1_raw
+        elif kind == "STATUSTEXT":
+            self.status_texts.append(msg.text)
+
+    def next_sample(self, timeout_s: float = 5.0):
+        """Wait for a LOCAL_POSITION_NED with a new time_boot_ms, tracking state on the way;
+        returns ``(time_boot_ms, x, y, z, vx, vy, vz)``."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            msg = self.conn.recv_match(blocking=True, timeout=0.5)
+            if msg is None:
+                continue
+            self._track(msg)
+            if msg.get_type() == "LOCAL_POSITION_NED" and (
+                    not self.samples or msg.time_boot_ms > self.samples[-1][0]):
+                sample = (msg.time_boot_ms, msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz)
+                self.samples.append(sample)
+                return sample
+        raise AssertionError("no new LOCAL_POSITION_NED sample")
+
+    def command(self, command: int, *params: float) -> int:
+        """Send COMMAND_LONG (missing params NaN) and return its ACK's result."""
+        full = list(params) + [float("nan")] * (7 - len(params))
+        self.conn.mav.command_long_send(self.sysid, 1, command, 0, *full)
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline:
+            msg = self.conn.recv_match(blocking=True, timeout=0.5)
+            if msg is None:
+                continue
+            self._track(msg)
+            if msg.get_type() == "COMMAND_ACK" and msg.command == command:
+                return msg.result
+        raise AssertionError(f"no COMMAND_ACK for {command}")
+
+    def set_param(self, name: str, value: int) -> None:
+        """PARAM_SET of an INT32 parameter (PX4's bytewise encoding), waiting for its PARAM_VALUE."""
+        wire = struct.unpack("<f", struct.pack("<i", value))[0]
+        self.conn.mav.param_set_send(self.sysid, 1, name.encode(), wire, mavlink.MAV_PARAM_TYPE_INT32)
+        reply = wait_message(self.conn, "PARAM_VALUE", 3.0, lambda m: m.param_id == name)
+        assert reply is not None and struct.unpack("<i", struct.pack("<f", reply.param_value))[0] == value
+
+    def setpoint(self, time_boot_ms: int, thrust: float) -> None:
+        """Level attitude at ``thrust`` (0..1), stamped ``time_boot_ms``."""
+        self.conn.mav.set_attitude_target_send(time_boot_ms, self.sysid, 1, ATTITUDE_ONLY_MASK,
+                                               IDENTITY_Q, 0.0, 0.0, 0.0, thrust)
+
+    def position_setpoint(self, time_boot_ms: int, position_ned_m: tuple[float, float, float]) -> None:
+        """A local NED position setpoint (m), stamped ``time_boot_ms``."""
+        self.conn.mav.set_position_target_local_ned_send(
+            time_boot_ms, self.sysid, 1, mavlink.MAV_FRAME_LOCAL_NED, POSITION_ONLY_MASK,
+            *position_ned_m, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+    def take_off_in_offboard(self, altitude_m: float, rate_hz: float = 50.0) -> int:
+        """From the t = 0 sample: samples at ``rate_hz``, 1 s of position setpoints, OFFBOARD,
+        arm, climb to ``altitude_m`` above home; returns the time_boot_ms of the last sample."""
+        assert self.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+                            mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / rate_hz) == 0
+        target = (0.0, 0.0, -altitude_m)
+        time_ms = self.next_sample()[0] if not self.samples else self.samples[-1][0]
+        while time_ms < 1000:
+            self.position_setpoint(time_ms, target)
+            time_ms = self.next_sample()[0]
+        assert self.command(mavlink.MAV_CMD_DO_SET_MODE, 1, 6, 0) == 0
+        assert self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
+        while self.samples[-1][3] > -0.9 * altitude_m:
+            self.position_setpoint(time_ms, target)
+            time_ms = self.next_sample()[0]
+            assert time_ms < 30_000, "no climb within 30 s of vehicle time"
+        return time_ms
+
+
+class GcsWatcher:
+    """A passive ground station on the vehicle's GCS link: it only listens (so it never wakes a
+    lockstep vehicle from BOOT) and tracks vehicle time, altitude, mode and status texts."""
+
+    def __init__(self, port: int) -> None:
+        self.conn = mavlink_client(port)
+        self.time_ms = -1                      #: the latest vehicle time seen (ATTITUDE, ...)
+        self.alt_m: float | None = None        #: relative altitude (GLOBAL_POSITION_INT)
+        self.custom_mode: int | None = None
+        self.armed = False
+        self.landed_state: int | None = None
+        #: (latest vehicle time ms before it, custom_mode, armed) of every HEARTBEAT mode change
+        self.mode_changes: list[tuple[int, int, bool]] = []
+        self.status_texts: list[str] = []
+
+    def pump(self, timeout_s: float) -> None:
+        """Read for ``timeout_s`` wall seconds."""
+        deadline = time.monotonic() + timeout_s
+        while (left_s := deadline - time.monotonic()) > 0:
+            msg = self.conn.recv_match(blocking=True, timeout=left_s)
+            if msg is None:
+                continue
+            kind = msg.get_type()
+            if hasattr(msg, "time_boot_ms"):
+                self.time_ms = max(self.time_ms, msg.time_boot_ms)
+            if kind == "GLOBAL_POSITION_INT":
+                self.alt_m = msg.relative_alt / 1000.0
+            elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
+                armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+                if msg.custom_mode != self.custom_mode or armed != self.armed:
+                    self.mode_changes.append((self.time_ms, msg.custom_mode, armed))
+                self.custom_mode, self.armed = msg.custom_mode, armed
+            elif kind == "EXTENDED_SYS_STATE":
+                self.landed_state = msg.landed_state
+            elif kind == "STATUSTEXT":
+                self.status_texts.append(msg.text)
+
+    def wait(self, condition, timeout_s: float, what: str) -> None:
+        """Pump until ``condition()``; AssertionError naming ``what`` after ``timeout_s``."""
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            assert time.monotonic() < deadline, f"timed out waiting for {what}"
+            self.pump(0.02)
+
+    def close(self) -> None:
+        """Close the socket."""
+        self.conn.close()

@@ -7,7 +7,7 @@ import itertools
 import time
 
 import pytest
-from support_vehicle import drain, mavlink, mavlink_client, say_hello, start_vehicle, wait_message
+from support_vehicle import LockstepClient, drain, mavlink, mavlink_client, say_hello, start_vehicle, wait_message
 
 from sim.clock import Clock, ClockConfig, Pacing
 
@@ -151,66 +151,9 @@ def test_real_time_drops_lag_beyond_the_limit():
 SAMPLE_RATE_HZ = 50.0
 PRE_STREAM_S = 1.0        # setpoints before OFFBOARD (contracts §4)
 CLIMB_MARGIN = 0.1        # thrust above hover while climbing
-IDENTITY_Q = [1.0, 0.0, 0.0, 0.0]
-ATTITUDE_ONLY_MASK = 7    # ignore body rates: attitude + thrust, as MAVSDK's set_attitude
 UNREAD_STREAMS = (mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
                   mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, mavlink.MAVLINK_MSG_ID_ODOMETRY)
 
-
-class LockstepClient:
-    """One control step per new LOCAL_POSITION_NED sample, each setpoint stamped with the sample's
-    ``time_boot_ms``; commands sent between steps, each waiting for its ACK."""
-
-    def __init__(self, conn, sysid: int) -> None:
-        self.conn = conn
-        self.sysid = sysid
-        self.samples: list[tuple] = []
-        self.armed = False
-        self.landed_state = None
-        self.servo1_us = None
-        self.custom_mode = None
-
-    def _track(self, msg) -> None:
-        kind = msg.get_type()
-        if kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
-            self.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-            self.custom_mode = msg.custom_mode
-        elif kind == "EXTENDED_SYS_STATE":
-            self.landed_state = msg.landed_state
-        elif kind == "SERVO_OUTPUT_RAW":
-            self.servo1_us = msg.servo1_raw
-
-    def next_sample(self, timeout_s: float = 5.0):
-        """Wait for a LOCAL_POSITION_NED with a new time_boot_ms, tracking state on the way."""
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            msg = self.conn.recv_match(blocking=True, timeout=0.5)
-            if msg is None:
-                continue
-            self._track(msg)
-            if msg.get_type() == "LOCAL_POSITION_NED" and (
-                    not self.samples or msg.time_boot_ms > self.samples[-1][0]):
-                sample = (msg.time_boot_ms, msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz)
-                self.samples.append(sample)
-                return sample
-        raise AssertionError("no new LOCAL_POSITION_NED sample")
-
-    def command(self, command: int, *params: float) -> int:
-        full = list(params) + [float("nan")] * (7 - len(params))
-        self.conn.mav.command_long_send(self.sysid, 1, command, 0, *full)
-        deadline = time.monotonic() + 3.0
-        while time.monotonic() < deadline:
-            msg = self.conn.recv_match(blocking=True, timeout=0.5)
-            if msg is None:
-                continue
-            self._track(msg)
-            if msg.get_type() == "COMMAND_ACK" and msg.command == command:
-                return msg.result
-        raise AssertionError(f"no COMMAND_ACK for {command}")
-
-    def setpoint(self, time_boot_ms: int, thrust: float) -> None:
-        self.conn.mav.set_attitude_target_send(time_boot_ms, self.sysid, 1, ATTITUDE_ONLY_MASK,
-                                               IDENTITY_Q, 0.0, 0.0, 0.0, thrust)
 
 
 def fly_lockstep(seed: int) -> tuple[list[tuple], dict]:
