@@ -1,8 +1,9 @@
 """Real-time factor of ``Vehicle.step()`` alone (no MAVLink): hover hold and a 20 m/s dash.
 
 Run by hand: ``.venv/bin/python benchmarks/bench_vehicle.py [--seconds 20]``. Prints vehicle
-seconds simulated per wall second (the real-time factor) for each scenario, with noise and
-turbulence on (the default flight) and off.
+seconds simulated per CPU second of this process (the real-time factor; CPU time, because wall
+time on a machine shared with other flights jumps) for each scenario, with noise and turbulence
+on (the default flight) and off.
 """
 
 from __future__ import annotations
@@ -30,10 +31,10 @@ def _airborne(noise: bool) -> Vehicle:
 
 
 def measure(noise: bool, scenario: str, seconds: float) -> float:
-    """Real-time factor over ``seconds`` of vehicle time; setpoints re-sent at 50 Hz as a client would."""
+    """Real-time factor (vehicle s per CPU s) over ``seconds`` of vehicle time; setpoints re-sent at 50 Hz as a client would."""
     v = _airborne(noise)
     steps = int(seconds / Vehicle.PHYSICS_DT_S)
-    start = time.perf_counter()
+    start = time.process_time()
     for k in range(steps):
         if k % 10 == 0:
             if scenario == "hover":
@@ -41,8 +42,8 @@ def measure(noise: bool, scenario: str, seconds: float) -> float:
             else:
                 v.set_position_target_local_ned(VELOCITY_ONLY_MASK, 1, (0, 0, 0), (20.0, 0.0, 0.0), (0, 0, 0), 0.0, 0.0)
         v.step()
-    wall = time.perf_counter() - start
-    return seconds / wall
+    cpu_s = time.process_time() - start
+    return seconds / cpu_s
 
 
 def main() -> None:
