@@ -51,3 +51,26 @@ def test_port_in_use_is_one_line(udp_ports):
         port = holder.getsockname()[1]
         done = annpd("fly", "missions/hover.toml", "--connect", f"udpin://127.0.0.1:{port}", netns=False, timeout_s=60)
     _one_line_error(done, 3, "in use", str(port))
+
+
+def test_annpd_sim_is_the_vehicle_program():
+    done = annpd("sim", "--help", netns=False, timeout_s=60)
+    assert done.returncode == 0, done.stderr
+    assert "--speed" in done.stdout and "--instance" in done.stdout
+
+
+def test_mission_check_says_ok_in_one_line_and_show_describes():
+    done = annpd("mission", "check", "missions/paper.toml", netns=False, timeout_s=60)
+    assert done.returncode == 0 and done.stdout.count("\n") == 1 and "ok" in done.stdout, done.stdout
+    shown = annpd("mission", "show", "missions/paper.toml", netns=False, timeout_s=60)
+    assert shown.returncode == 0 and "dash" in shown.stdout and "mapping" in shown.stdout
+
+
+def test_a_bad_mission_names_file_line_and_field(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[phase]]\ntype = "takeoff"\naltitude_m = 3.0\n\n[[phase]]\ntype = "dash"\nto = [50.0, 0.0, 3.0]\n'
+                   'speed_mps = 35.0\n\n[[phase]]\ntype = "land"\n')
+    done = annpd("mission", "check", bad, netns=False, timeout_s=60)
+    _one_line_error(done, 2, f"{bad}:8:", "phase[2].speed_mps")
+    flown = annpd("fly", bad, "--speed", "max", netns=False, timeout_s=60)
+    _one_line_error(flown, 2, f"{bad}:8:", "phase[2].speed_mps")

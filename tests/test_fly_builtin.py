@@ -5,11 +5,15 @@ over MAVLink on UDP loopback, inside a private network namespace where the test 
 """
 
 import json
+import os
 from pathlib import Path
 
 import pytest
 
 from support_cli import annpd
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil  # noqa: E402
 
 
 def _summary(done) -> dict:
@@ -46,6 +50,18 @@ def test_paper_mission_completes_survives_the_failure_and_lands_at_the_site(tmp_
     for name in ("flight.csv", "telemetry.tlog", "summary.json", "meta.json"):
         assert (log_dir / name).stat().st_size > 0, name
     assert "motor_failure:1" in (log_dir / "flight.csv").read_text()
+    senders = _tlog_senders(log_dir / "telemetry.tlog")
+    assert senders.get((1, 1), 0) > 1000 and senders.get((255, 190), 0) > 1000, senders  # both directions
+
+
+def _tlog_senders(path: Path) -> dict:
+    """(sysid, compid) → message count in a tlog, read back with pymavlink as MAVExplorer would."""
+    log = mavutil.mavlink_connection(str(path), dialect="common")
+    counts: dict = {}
+    while (msg := log.recv_match()) is not None:
+        key = (msg.get_srcSystem(), msg.get_srcComponent())
+        counts[key] = counts.get(key, 0) + 1
+    return counts
 
 
 def test_lockstep_flights_with_the_same_seed_are_identical(tmp_path):
