@@ -1,7 +1,8 @@
-"""The Vehicle facade (sim/vehicle.py): determinism, telemetry, parameters, mode encoding. ~3 s."""
+"""The Vehicle facade (sim/vehicle.py): determinism, telemetry, parameters, mode encoding. ~4 s."""
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 import pytest
@@ -174,3 +175,62 @@ def test_any_sequence_of_inputs_keeps_the_state_finite(script):
         state = t.true_position_ned_m + t.true_velocity_ned_mps + t.true_attitude_q_wxyz + t.position_ned_m
         assert all(math.isfinite(x) for x in state + t.motor_outputs + (t.thrust_setpoint,)), (call, t)
         assert t.true_position_ned_m[2] <= 0.0
+
+
+def _digest(value) -> str:
+    """An exact text form of a telemetry value: floats as hex, so one bit of difference shows."""
+    if isinstance(value, float):
+        return value.hex()
+    if isinstance(value, tuple):
+        return "(" + ",".join(_digest(v) for v in value) + ")"
+    if isinstance(value, FlightMode):
+        return value.px4_name
+    return repr(int(value))
+
+
+def _golden_flight(config: VehicleConfig) -> str:
+    """SHA-256 of every telemetry field at 50 Hz, the status texts and state revisions of a fixed script.
+
+    The script goes through AUTO.TAKEOFF, OFFBOARD position and velocity setpoints (with a 20 m/s
+    dash, so tilt and allocation saturate), a rotor failure, body rates, AUTO.RTL and AUTO.LAND.
+    """
+    v = Vehicle(config)
+    h = hashlib.sha256()
+    fields = Telemetry.__slots__
+    for k in range(9000):
+        if k == 600:
+            v.arm()
+            v.takeoff(6.0)
+        if 3000 <= k < 6000 and k % 10 == 0:
+            if k < 4000:
+                v.set_position_target_local_ned(0b110111111000, 1, (3.0, -2.0, -6.0), (0, 0, 0), (0, 0, 0), 0.5, 0)
+            elif k < 5000:
+                v.set_position_target_local_ned(0b110111000111, 1, (0, 0, 0), (20.0, 0.0, 0.0), (0, 0, 0), 0, 0)
+            else:
+                v.set_attitude_target(128, (1, 0, 0, 0), (0.1, 0.0, 0.3), 0.3)
+        if k == 3100:
+            v.set_mode(FlightMode.OFFBOARD)
+        if k == 4500:
+            v.inject_failure(101, 1, 2)
+        if k == 6000:
+            v.return_to_launch()
+        if k == 7500:
+            v.land()
+        if k % 10 == 0:
+            t = v.telemetry()
+            h.update(",".join(_digest(getattr(t, f)) for f in fields).encode())
+            h.update(repr((v.pop_status_texts(), v.state_revision)).encode())
+        v.step()
+    return h.hexdigest()
+
+
+def test_a_scripted_flight_reproduces_its_recorded_digest():
+    """Pins the core's results bit for bit (the digests were recorded before any speed-up work).
+
+    A change here is a change of results: only an intended change of the model may update them.
+    """
+    noisy = VehicleConfig(seed=3, wind_speed_mps=5.0, wind_from_deg=30.0, turbulence="moderate", gust_start_s=8.0,
+                          gust_duration_s=2.0, gust_speed_mps=3.0)
+    assert _golden_flight(noisy) == "9845a16b285142be8954c1335a496e2a1f0c1fc8257a5fc25069ea480f891dfc"
+    clean = VehicleConfig(noise=False, wind_speed_mps=3.0)
+    assert _golden_flight(clean) == "44c3303cd83657db24f77fb4067e87e6a1d33817b9fc052aae8a232b450f418c"
