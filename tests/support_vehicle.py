@@ -28,6 +28,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from conftest import free_udp_ports
 
@@ -266,6 +267,7 @@ class GcsWatcher:
         self.custom_mode: int | None = None
         self.armed = False
         self.landed_state: int | None = None
+        self.gps_healthy = False               #: SYS_STATUS's GPS health bit
         #: (latest vehicle time ms before it, custom_mode, armed) of every HEARTBEAT mode change
         self.mode_changes: list[tuple[int, int, bool]] = []
         self.status_texts: list[str] = []
@@ -289,8 +291,17 @@ class GcsWatcher:
                 self.custom_mode, self.armed = msg.custom_mode, armed
             elif kind == "EXTENDED_SYS_STATE":
                 self.landed_state = msg.landed_state
+            elif kind == "SYS_STATUS":
+                self.gps_healthy = bool(msg.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_SENSOR_GPS)
             elif kind == "STATUSTEXT":
                 self.status_texts.append(msg.text)
+
+    def warm_up(self, vehicle_gcs_port: int) -> None:
+        """Wake a lockstep vehicle from BOOT (it then runs at real time) and wait until it reports
+        its GPS healthy: ``annpd fly --connect`` refuses a vehicle that does not, as a freshly
+        booted PX4 does not."""
+        say_hello(self.conn, vehicle_gcs_port)
+        self.wait(lambda: self.gps_healthy, 20.0, "SYS_STATUS to report the GPS healthy")
 
     def wait(self, condition, timeout_s: float, what: str) -> None:
         """Pump until ``condition()``; AssertionError naming ``what`` after ``timeout_s``."""
@@ -302,3 +313,32 @@ class GcsWatcher:
     def close(self) -> None:
         """Close the socket."""
         self.conn.close()
+
+
+# ---- a short mission for annpd flights in tests ---------------------------------------------------
+
+SHORT_MISSION_TOML = """# Take off to 2 m, hover 2 s, land: about 9 s of vehicle time.
+name = "short"
+
+[geofence]
+radius_m = 20.0
+max_altitude_m = 10.0
+
+[[phase]]
+type = "takeoff"
+altitude_m = 2.0
+
+[[phase]]
+type = "hover"
+duration_s = 2.0
+
+[[phase]]
+type = "land"
+"""
+
+
+def write_short_mission(directory: Path) -> Path:
+    """Write :data:`SHORT_MISSION_TOML` to ``directory``/short.toml and return its path."""
+    path = directory / "short.toml"
+    path.write_text(SHORT_MISSION_TOML)
+    return path

@@ -13,30 +13,13 @@ import time
 import pytest
 from pymavlink import mavutil
 from support_cli import annpd, annpd_background
-from support_vehicle import (exit_counters, mavlink, mavlink_client, say_hello, start_vehicle,
-                             wait_message)
+from support_vehicle import (exit_counters, mavlink, mavlink_client, say_hello, start_vehicle, wait_message,
+                             write_short_mission)
 
 from annpd_cli.link import Link, load_signing_key
 from sim.mavlink.signing import load_key
 
 PASSPHRASE = b"a passphrase for annpd"
-SHORT_MISSION = """name = "short"
-
-[geofence]
-radius_m = 20.0
-max_altitude_m = 10.0
-
-[[phase]]
-type = "takeoff"
-altitude_m = 2.0
-
-[[phase]]
-type = "hover"
-duration_s = 2.0
-
-[[phase]]
-type = "land"
-"""
 
 
 @pytest.fixture
@@ -48,9 +31,7 @@ def key_file(tmp_path):
 
 @pytest.fixture
 def short_mission(tmp_path):
-    path = tmp_path / "short.toml"
-    path.write_text(SHORT_MISSION)
-    return path
+    return write_short_mission(tmp_path)
 
 
 def test_key_forms_agree_on_both_ends_and_with_mavproxy(tmp_path):
