@@ -268,8 +268,11 @@ class GcsWatcher:
         self.armed = False
         self.landed_state: int | None = None
         self.gps_healthy = False               #: SYS_STATUS's GPS health bit
-        #: (latest vehicle time ms before it, custom_mode, armed) of every HEARTBEAT mode change
-        self.mode_changes: list[tuple[int, int, bool]] = []
+        #: (wall s, latest vehicle time ms before it, custom_mode, armed) of every HEARTBEAT that
+        #: changed the mode or arming
+        self.mode_changes: list[tuple[float, int, int, bool]] = []
+        #: (wall s, time_boot_ms) of every ATTITUDE: when vehicle time stood still or moved
+        self.attitude_stamps: list[tuple[float, int]] = []
         self.status_texts: list[str] = []
 
     def pump(self, timeout_s: float) -> None:
@@ -282,12 +285,14 @@ class GcsWatcher:
             kind = msg.get_type()
             if hasattr(msg, "time_boot_ms"):
                 self.time_ms = max(self.time_ms, msg.time_boot_ms)
-            if kind == "GLOBAL_POSITION_INT":
+            if kind == "ATTITUDE":
+                self.attitude_stamps.append((time.monotonic(), msg.time_boot_ms))
+            elif kind == "GLOBAL_POSITION_INT":
                 self.alt_m = msg.relative_alt / 1000.0
             elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
                 armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
                 if msg.custom_mode != self.custom_mode or armed != self.armed:
-                    self.mode_changes.append((self.time_ms, msg.custom_mode, armed))
+                    self.mode_changes.append((time.monotonic(), self.time_ms, msg.custom_mode, armed))
                 self.custom_mode, self.armed = msg.custom_mode, armed
             elif kind == "EXTENDED_SYS_STATE":
                 self.landed_state = msg.landed_state
@@ -302,6 +307,11 @@ class GcsWatcher:
         booted PX4 does not."""
         say_hello(self.conn, vehicle_gcs_port)
         self.wait(lambda: self.gps_healthy, 20.0, "SYS_STATUS to report the GPS healthy")
+
+    def set_rate(self, sysid: int, msg_id: int, rate_hz: float) -> None:
+        """SET_MESSAGE_INTERVAL on the GCS link (after :meth:`warm_up`: the vehicle answers us)."""
+        self.conn.mav.command_long_send(sysid, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                        msg_id, 1e6 / rate_hz, 0, 0, 0, 0, 0)
 
     def wait(self, condition, timeout_s: float, what: str) -> None:
         """Pump until ``condition()``; AssertionError naming ``what`` after ``timeout_s``."""
