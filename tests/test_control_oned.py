@@ -6,18 +6,21 @@ constant d = −1.5 m/s² acts on it), sampled at 20-100 Hz with the control hel
 alone stays off by 1.95/kp = 0.31 m; ANN-PD must learn that 1.95 m/s² and drive the error to ~0.
 
 Measured (this file's plants, horizontal default gains), mean |e| over the last 10 s of 60 s:
-PD 0.312 m at every rate; ANN-PD 2e-6 to 4e-5 m (pure double integrator), 4 mm (13 mm peak to
+PD 0.312 m at every rate; ANN-PD 2e-6 to 4e-5 m (pure double integrator), 2.5 mm (6 mm peak to
 peak) with a 0.1 s actuator lag standing for the attitude loop; the authors' α0, γ and α bound
-plugged in as continuous-time gains give 0.31-0.35 m with that lag (a limit cycle of about 1 m peak
-to peak, no better than PD).
+plugged in as continuous-time gains (weights bounded by what the 50° tilt delivers, 11.7 m/s²) give
+0.31-0.35 m with that lag (a limit cycle of about 1 m peak to peak, no better than PD).
 Cost: about 2 s in all.
 """
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from annpd_cli.control import ControllerGains, PidAxis, SlidingModeANN
+from annpd_cli.control.gains import GRAVITY_MPS2, TILT_MAX_DEFAULT_RAD
 
 GAINS = ControllerGains()
 ANN = GAINS.ann_xy
@@ -124,7 +127,8 @@ def test_time_scaling_does_not_limit_cycle_with_an_actuator_lag(rate_hz):
         gamma=1.0,
         seed=0,
         alpha_max=10.0 * u_to_mps2,
-        weight_max=ANN.weight_max_mps2,
+        # Their ±10-unit weight bound is past the tilt limit; cap it at what the tilt delivers.
+        weight_max=GRAVITY_MPS2 * math.tan(TILT_MAX_DEFAULT_RAD),
     )
     errors, _ = fly(rate_hz, ann=unscaled, lag_s=0.1)
     assert tail_peak_to_peak(errors, rate_hz) > 1.0 * PD_OFFSET_M

@@ -28,9 +28,23 @@ become these (reference/algorithm.md §3.1, §2.4):
   γ). This keeps the authors' closed-loop behaviour while making it independent of the sample
   rate; plugging α_code and γ_code in as continuous-time gains limit-cycles (§2.4, §7.1), which
   ``tests/test_control_oned.py`` checks.
-- The weight bound (eq 21's B_W) is the acceleration the attitude mapping can deliver: g·tan(50°)
-  horizontally, g vertically (reference/algorithm.md §7.4); the authors' ±10 units would be
-  31-40 m/s², far past what the tilt and thrust limits pass through.
+- The weight bound (eq 21's B_W) bounds |u_ANN|. The network is there to cancel the slowly varying
+  disturbances the PD would hold an offset against (wind, a mass or thrust error, a lost rotor),
+  not to fly the manoeuvre, so B_W is sized from the largest such disturbance with a margin, and
+  never exceeds what the attitude mapping can deliver (reference/algorithm.md §7.4; the authors'
+  ±10 units would be 31-40 m/s², far past the tilt and thrust limits):
+
+  * horizontally 2.0 m/s². On ``missions/paper.toml`` (5 m/s crosswind, light turbulence, a rotor
+    lost at 21 s) PD alone holds u_PD,y = 0.4-1.6 m/s² in the hover after the failure (seeds
+    1-10) and ANN-PD's u_ANN,y settles at 0.6-1.5 m/s² there, so 2.0 covers the scenario's own
+    disturbance with ~25 % margin. The former bound, g·tan 50° = 11.7 m/s², let the network wind
+    up to it during the tilt-saturated 20 m/s dash (u_PD ≈ 90 m/s² for 5 s, nothing the network
+    can add passes the tilt limit), after which it unwound at α_max for ~4 s and carried the
+    vehicle ~11 m past the mapping's start. Measured (seeds 1-10, mean Euclidean error): 4.21 m
+    with 11.7, 4.19 m with PD alone, 4.11 m with 2.0 (paired against PD alone −0.082 ± 0.009 m,
+    10/10 landed); 1.0 m/s² gained another 0.017 m but clips the 1.5 m/s² that seed 1 needs.
+  * vertically g: the lost rotor needs u_ANN,z ≈ 3-3.9 m/s², and a 30 % mass error 0.3·g; a
+    5 m/s² bound measured the same as g (4.132 against 4.131 m), so the wider one is kept.
 """
 
 from __future__ import annotations
@@ -64,6 +78,7 @@ _AUTHORS_HOVER_THRUST = 0.35
 _XY_MPS2_PER_U = GRAVITY_MPS2 / math.pi
 _Z_MPS2_PER_U = GRAVITY_MPS2 / (7.0 * _AUTHORS_HOVER_THRUST)
 _CODE_TIME_PER_REAL_TIME = 100.0 * 1e-3  # 100 Hz odometry × the hard-coded dt of 1 ms
+_ANN_XY_WEIGHT_MAX_MPS2 = 2.0  # the scenario's steady disturbance with a margin (docstring)
 
 ANN_WEIGHT_INIT_MAX = 1e-3
 """Initial weights are drawn from U[0, 1e-3) m/s², the authors' ``rand()`` range: learning starts
@@ -109,9 +124,9 @@ ANN_XY_DEFAULT = AnnParams(
     alpha0_mps3=_CODE_TIME_PER_REAL_TIME * _AUTHORS_ALPHA0 * _XY_MPS2_PER_U,
     gamma_ps2=_CODE_TIME_PER_REAL_TIME**2 * _AUTHORS_GAMMA,
     alpha_max_mps3=_CODE_TIME_PER_REAL_TIME * _AUTHORS_ALPHA_MAX * _XY_MPS2_PER_U,
-    weight_max_mps2=GRAVITY_MPS2 * math.tan(TILT_MAX_DEFAULT_RAD),
+    weight_max_mps2=_ANN_XY_WEIGHT_MAX_MPS2,
 )
-"""Horizontal ANN: α0 = 0.031 m/s³, γ = 0.01 s⁻², α ≤ 3.12 m/s³, |w| ≤ 11.7 m/s²."""
+"""Horizontal ANN: α0 = 0.031 m/s³, γ = 0.01 s⁻², α ≤ 3.12 m/s³, |w| ≤ 2.0 m/s²."""
 
 ANN_Z_DEFAULT = AnnParams(
     alpha0_mps3=_CODE_TIME_PER_REAL_TIME * _AUTHORS_ALPHA0 * _Z_MPS2_PER_U,
