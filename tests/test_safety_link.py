@@ -12,7 +12,7 @@ import threading
 import time
 
 import pytest
-from support_cli import annpd_background
+from support_cli import annpd, annpd_background
 from support_vehicle import (GcsWatcher, LockstepClient, exit_counters, mavlink, mavlink_client, say_hello,
                              start_vehicle, wait_message, write_short_mission)
 
@@ -164,3 +164,13 @@ def test_offboard_loss_over_mavlink_applies_com_obl_rc_act(action, expected_mode
     assert heartbeat.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED      # still flying
     assert 1000 <= after.time_boot_ms - last_setpoint_ms <= 1000 + 200 + 20   # + one sample period
     assert texts == ["Failsafe activated: offboard signal lost"]
+
+
+@pytest.mark.xfail(strict=True, reason="client: _preflight_real_vehicle refuses at once a vehicle whose GPS is not "
+                                       "healthy yet, as every freshly booted PX4 reports; it should wait for it")
+def test_fly_connect_waits_for_a_freshly_booted_vehicles_gps(tmp_path):
+    # A lockstep vehicle stands at t = 0 until a client speaks: its GPS is not fused yet.
+    with start_vehicle(speed="max") as vehicle:
+        out = annpd("fly", write_short_mission(tmp_path), "--connect", f"udpin://127.0.0.1:{vehicle.offboard_port}",
+                    "--yes", "--log-dir", tmp_path / "logs", netns=False, timeout_s=60)
+    assert out.returncode == 0, out.stderr
