@@ -30,16 +30,18 @@ class Multirotor:
     def __init__(self, params: AirframeParams, mass_kg: float | None = None) -> None:
         self.params = params
         self.mass_kg = params.mass_kg if mass_kg is None else mass_kg
-        # Per rotor: x, y (m, FRD), yaw torque sign, index of the upper partner (lower rotors only,
-        # else -1) and the lower-rotor thrust factor.
+        # Per rotor: x, y (m, FRD), yaw torque per Ω² (N·m/(rad/s)², signed: yaw sign · K_τ, an exact
+        # product as the sign is ±1), index of the upper partner (lower rotors only, else -1) and
+        # the lower-rotor thrust factor.
+        kt = params.k_tau_nm_per_radps2
         self._rotor_rows = tuple(
-            (r.x_m, r.y_m, r.yaw_torque_sign, -1 if r.upper else r.partner_index, params.lower_rotor_efficiency)
+            (r.x_m, r.y_m, r.yaw_torque_sign * kt, -1 if r.upper else r.partner_index, params.lower_rotor_efficiency)
             for r in rotor_table(params)
         )
         self._lag_dt_s = -1.0
         self._lag_up = self._lag_down = 0.0
         self._kf = params.k_f_n_per_radps2
-        self._kt = params.k_tau_nm_per_radps2
+        self._rotor_drag = params.rotor_drag_n_per_radps_mps
         self._ixx, self._iyy, self._izz = params.inertia_xx_kgm2, params.inertia_yy_kgm2, params.inertia_zz_kgm2
         self._drag_coef = 0.5 * params.air_density_kgpm3 * params.body_drag_area_m2
         # Position, velocity (NED), attitude (body → NED), body rates (FRD).
@@ -77,22 +79,21 @@ class Multirotor:
     # -- model -------------------------------------------------------------------------------------
     def wrench(self) -> tuple[float, float, float, float, float]:
         """Rotor wrench at the current rotor speeds: (thrust N (up), τx, τy, τz N·m FRD, ΣΩ rad/s)."""
-        kt = self._kt
-        speed, failed = self.rotor_speed_radps, self._failed
+        kf = self._kf
+        failed = self._failed
         thrust = tau_x = tau_y = tau_z = omega_sum = 0.0
-        for i, (x_m, y_m, yaw_sign, partner, lower_eta) in enumerate(self._rotor_rows):
-            omega = speed[i]
+        for omega, (x_m, y_m, yaw_kt, partner, lower_eta) in zip(self.rotor_speed_radps, self._rotor_rows):
             if omega == 0.0:
                 continue
             w2 = omega * omega
-            f = self._kf * w2
+            f = kf * w2
             if partner >= 0 and not failed[partner]:
                 f *= lower_eta  # a lower rotor in its live upper rotor's slipstream
             thrust += f
             # Force F_z = -f (up) at (x, y, 0): τ = r × F gives τx = y·F_z, τy = -x·F_z.
             tau_x -= y_m * f
             tau_y += x_m * f
-            tau_z += yaw_sign * kt * w2
+            tau_z += yaw_kt * w2
             omega_sum += omega
         return thrust, tau_x, tau_y, tau_z, omega_sum
 
@@ -110,13 +111,15 @@ class Multirotor:
         zy = 2.0 * (y * z - w * x)
         zz = w * w - x * x - y * y + z * z
         m = self.mass_kg
-        rx = velocity[0] - self._wind_ned_mps[0]
-        ry = velocity[1] - self._wind_ned_mps[1]
-        rz = velocity[2] - self._wind_ned_mps[2]
+        vx, vy, vz = velocity
+        wx, wy, wz = self._wind_ned_mps
+        rx = vx - wx
+        ry = vy - wy
+        rz = vz - wz
         speed = math.sqrt(rx * rx + ry * ry + rz * rz)
         # Rotor drag acts on the air-relative velocity in the rotor plane (⊥ body z).
         axial = rx * zx + ry * zy + rz * zz
-        k_rot = self.params.rotor_drag_n_per_radps_mps * omega_sum
+        k_rot = self._rotor_drag * omega_sum
         k_body = self._drag_coef * speed
         fx = -thrust * zx - k_rot * (rx - axial * zx) - k_body * rx
         fy = -thrust * zy - k_rot * (ry - axial * zy) - k_body * ry
