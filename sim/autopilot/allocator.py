@@ -63,10 +63,19 @@ class Allocator:
         """Allocate; returns (and keeps in ``commands``) the six motor commands, clipped to 0..1."""
         tx, ty, tz = torque
         tv, rv, pv, yv = self._thrust, self._roll, self._pitch, self._yaw
-        sp = [t * thrust + r * tx + p * ty for t, r, p in self._rows_tp]
+        # One plain loop (no comprehensions, no min/max calls): this runs at 500 Hz.
+        sp = []
+        full = []
+        in_range = True
+        for (t, r, p), y in zip(self._rows_tp, yv):
+            c = t * thrust + r * tx + p * ty
+            f = c + y * tz
+            sp.append(c)
+            full.append(f)
+            if not (0.0 <= c <= 1.0 and 0.0 <= f <= 1.0):
+                in_range = False
         # Fast path: nothing saturated (the common case) needs no desaturation and misses no torque.
-        full = [c + y * tz for c, y in zip(sp, yv, strict=True)]
-        if min(full) >= 0.0 and max(full) <= 1.0 and min(sp) >= 0.0 and max(sp) <= 1.0:
+        if in_range:
             self.commands = full
             self.saturation_positive = self.saturation_negative = _NONE_SATURATED
             return full
