@@ -166,8 +166,6 @@ def test_offboard_loss_over_mavlink_applies_com_obl_rc_act(action, expected_mode
     assert texts == ["Failsafe activated: offboard signal lost"]
 
 
-@pytest.mark.xfail(strict=True, reason="client: _preflight_real_vehicle refuses at once a vehicle whose GPS is not "
-                                       "healthy yet, as every freshly booted PX4 reports; it should wait for it")
 def test_fly_connect_waits_for_a_freshly_booted_vehicles_gps(tmp_path):
     # A lockstep vehicle stands at t = 0 until a client speaks: its GPS is not fused yet.
     with start_vehicle(speed="max") as vehicle:

@@ -96,8 +96,9 @@ class BuiltinVehicle:
         self.instance = instance
         placement = (["--instance", str(instance)] if instance is not None
                      else ["--offboard-local-port", "0", "--gcs-local-port", "0"])
+        # --exit-with-parent: if annpd dies (kill -9), the vehicle's own failsafe lands it and then it exits.
         self.args = [sys.executable, "-m", "sim", *placement, "--offboard-port", str(client_port),
-                     "--speed", speed, *vehicle_args]
+                     "--speed", speed, "--exit-with-parent", *vehicle_args]
         self.log_path = log_path
         self.process: subprocess.Popen | None = None
         self.endpoints: VehicleEndpoints | None = None

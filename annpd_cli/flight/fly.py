@@ -32,6 +32,7 @@ from .runner import FlightAborted, MissionRunner
 PREFLIGHT_TIMEOUT_S = 30.0     # wall seconds from the heartbeat to armed in OFFBOARD
 TOUCHDOWN_DISARM_TIMEOUT_S = 10.0
 MIN_BATTERY_PCT = 30.0
+GPS_HEALTHY_TIMEOUT_S = 30.0   # wall seconds a real vehicle gets to report its GPS healthy
 
 
 class FlightInterrupted(FlightAborted):
@@ -205,17 +206,24 @@ def _land_or_hold(link: Link, runner: MissionRunner, say) -> None:
         say(f"interrupted: could not command {mode}: {exc}")
 
 
+def _gps_healthy(link: Link) -> bool:
+    """SYS_STATUS says GPS healthy (or does not report a GPS at all, e.g. motion capture)."""
+    sys_status = link.messages.get("SYS_STATUS")
+    if sys_status is None:
+        return False
+    gps = mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    return not sys_status.onboard_control_sensors_present & gps or bool(sys_status.onboard_control_sensors_health & gps)
+
+
 def _preflight_real_vehicle(link: Link, mission: Mission, options: FlyOptions, say, confirm) -> None:
     """The checks a person next to a real vehicle expects, then an explicit confirmation."""
     status = link.status
     if status.armed:
         raise FlightAborted(f"the vehicle is already armed (mode {status.mode}); annpd takes off only from a disarmed vehicle")
     link.wait_until(lambda: "LOCAL_POSITION_NED" in link.messages, 5.0, "a local position estimate (LOCAL_POSITION_NED)")
-    sys_status = link.messages.get("SYS_STATUS")
-    if sys_status is not None:
-        gps = mavlink.MAV_SYS_STATUS_SENSOR_GPS
-        if sys_status.onboard_control_sensors_present & gps and not sys_status.onboard_control_sensors_health & gps:
-            raise FlightAborted("the vehicle reports its GPS unhealthy")
+    if not _gps_healthy(link):
+        say("waiting for the vehicle's GPS to be healthy (a freshly booted PX4 takes a few seconds)")
+        link.wait_until(lambda: _gps_healthy(link), GPS_HEALTHY_TIMEOUT_S, "the vehicle's GPS to be healthy")
     battery = link.messages.get("BATTERY_STATUS")
     if battery is not None and 0 <= battery.battery_remaining < MIN_BATTERY_PCT:
         raise FlightAborted(f"battery at {battery.battery_remaining} %: below {MIN_BATTERY_PCT:g} %")

@@ -39,6 +39,8 @@ _LANDED_NAMES = {v: k.removeprefix("MAV_LANDED_STATE_") for k, v in vars(mavlink
                  if k.startswith("MAV_LANDED_STATE_") and k != "MAV_LANDED_STATE_ENUM_END" and isinstance(v, int)}
 
 RESULT_TIMEOUT = -1  # our code for "no COMMAND_ACK after every retry"
+_MAVLINK2_MAGIC = 0xFD
+_IFLAG_SIGNED = 0x01  # MAVLINK_IFLAG_SIGNED in a MAVLink 2 header's incompat_flags
 
 
 class LinkError(RuntimeError):
@@ -143,7 +145,8 @@ class Link:
             signing.sign_outgoing = True
             signing.timestamp = signing_timestamp_now()
             signing.allow_unsigned_callback = None if require_signing else (lambda mav, msg_id: True)
-        self.require_signing = signing_key is not None and require_signing
+        self._signing = signing_key is not None
+        self.require_signing = self._signing and require_signing
         self.rejected_signatures = 0
         self.target_system = target_system
         self.target_component = 1
@@ -194,8 +197,13 @@ class Link:
             else:
                 self.bad_packets += 1
             return
+        packet = msg.get_msgbuf()
+        if self._signing and packet[0] == _MAVLINK2_MAGIC and packet[2] & _IFLAG_SIGNED and not msg.get_signed():
+            # Accepted by the unsigned callback, but it carries someone else's signature: an intruder.
+            self.rejected_signatures += 1
+            return
         if self._packet_hook is not None:
-            self._packet_hook(msg.get_msgbuf())
+            self._packet_hook(packet)
         sysid = msg.get_srcSystem()
         if msg_type == "HEARTBEAT":
             self._on_heartbeat(msg, sysid)
