@@ -181,3 +181,14 @@ def test_dcm_to_quaternion_inverts_rotation_in_every_branch(roll, pitch, yaw):
 def test_invalid_parameters_are_rejected(hover, params):
     with pytest.raises(ValueError):
         AccelerationToAttitude(hover, params)
+
+
+@pytest.mark.parametrize("mapping", ["thrust_vector", "small_angle"])
+def test_limit_flags_say_which_limit_cut_the_last_output(mapping):
+    mapper = AccelerationToAttitude(HOVER, AttitudeParams(mapping=mapping))
+    assert (mapper.tilt_limited, mapper.thrust_limited) == (False, False)
+    flags = []
+    for a in ((1.0, 0.5, -1.0), (30.0, 10.0, -1.0), (0.0, 0.0, 50.0), (0.0, 0.0, -30.0)):
+        mapper.compute(*a, 0.2)
+        flags.append((mapper.tilt_limited, mapper.thrust_limited))
+    assert flags == [(False, False), (True, False), (False, True), (False, True)]

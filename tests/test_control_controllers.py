@@ -199,3 +199,29 @@ def test_no_input_ever_produces_a_non_finite_setpoint(name, steps):
         if sp.kind == "attitude":
             assert 0.12 <= sp.thrust <= 1.0
             assert sum(c * c for c in sp.attitude_q_wxyz) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_conditional_learning_pauses_only_the_saturated_networks():
+    """50 m south of the reference the tilt limit cuts the output: the faithful networks learn on
+    every axis, conditional ones (learn_while_saturated=False) pause x and y, while z, whose
+    thrust is not clipped, learns as before."""
+    default = ControllerGains()
+    conditional = replace(
+        default,
+        ann_xy=replace(default.ann_xy, learn_while_saturated=False),
+        ann_z=replace(default.ann_z, learn_while_saturated=False),
+    )
+    ref = Reference((0.0, 0.0, -3.0))
+    est = Estimate(0.0, (-50.0, 0.0, -2.9), (0.0, 0.0, 0.0))
+    outputs = []
+    for gains in (default, conditional):
+        ctrl = make_controller("annpd", HOVER, gains, seed=2)
+        first = ctrl.update(0.0, ref, est)
+        for k in range(1, 51):
+            last = ctrl.update(k * 0.02, ref, est)
+        outputs.append((first, last))
+    (first, faithful), (first_c, paused) = outputs
+    assert first.u_ann == first_c.u_ann
+    assert faithful.u_ann[0] < first.u_ann[0] - 0.02  # learnt: −∫α dt over 1 s
+    assert paused.u_ann[:2] == first.u_ann[:2] and paused.alpha[:2] == first.alpha[:2]
+    assert paused.u_ann[2] == faithful.u_ann[2] != first.u_ann[2]

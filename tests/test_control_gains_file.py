@@ -24,6 +24,7 @@ def test_overrides_only_the_fields_named(tmp_path):
         "gamma_ps2 = 0.02\n"
         'hidden = "logistic"\n'
         "n_hidden = 5\n"
+        "learn_while_saturated = false\n"
         "[attitude]\n"
         'mapping = "small_angle"\n',
     )
@@ -33,7 +34,13 @@ def test_overrides_only_the_fields_named(tmp_path):
         default,
         integrator="clamped",
         integral_limit_mps2=2.0,
-        ann_xy=dataclasses.replace(default.ann_xy, gamma_ps2=0.02, hidden="logistic", n_hidden=5),
+        ann_xy=dataclasses.replace(
+            default.ann_xy,
+            gamma_ps2=0.02,
+            hidden="logistic",
+            n_hidden=5,
+            learn_while_saturated=False,
+        ),
         attitude=dataclasses.replace(default.attitude, mapping="small_angle"),
     )
     assert gains == expected
@@ -58,6 +65,7 @@ def test_an_empty_file_is_the_defaults(tmp_path):
         ("[ann_xy]\ngamma_ps2 = nan\n", 2, "ann_xy.gamma_ps2", "finite number >= 0"),
         ('integrator = "windup"\n', 1, "integrator", "must be one of none, unclamped, clamped"),
         ("[attitude]\nmapping = 1\n", 2, "attitude.mapping", "must be a string"),
+        ("[ann_z]\nlearn_while_saturated = 0\n", 2, "ann_z.learn_while_saturated", "true or false"),
         ("[ann_xy]\nalpha0_mps3 = 50.0\n", 1, "ann_xy", "alpha0 <= alpha_max"),
         ("[attitude]\ntilt_max_rad = 2.0\n", 1, "attitude", "tilt_max_rad"),
         ('integrator = "clamped"\n[xy]\nki_s3 = 0\n', None, "gains", "clamped integrator"),

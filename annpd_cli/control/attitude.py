@@ -50,8 +50,10 @@ class AccelerationToAttitude:
         "_hover_thrust",
         "_small_angle",
         "_tan_tilt_max",
+        "_thrust_limited",
         "_thrust_max",
         "_thrust_min",
+        "_tilt_limited",
         "_tilt_max_rad",
     )
 
@@ -76,12 +78,25 @@ class AccelerationToAttitude:
         # Specific forces (m/s²) at the thrust limits.
         self._f_up_min_mps2 = GRAVITY_MPS2 * params.thrust_min / hover_thrust
         self._f_max_mps2 = GRAVITY_MPS2 * params.thrust_max / hover_thrust
+        self._tilt_limited = False
+        self._thrust_limited = False
+
+    @property
+    def tilt_limited(self) -> bool:
+        """True if the last ``compute`` cut the horizontal acceleration (tilt or thrust limit)."""
+        return self._tilt_limited
+
+    @property
+    def thrust_limited(self) -> bool:
+        """True if the last ``compute`` clipped the collective thrust to its limits."""
+        return self._thrust_limited
 
     def compute(self, ax: float, ay: float, az: float, yaw_rad: float) -> tuple[Quaternion, float]:
         """Return (q_wxyz, thrust) for the desired NED acceleration (m/s²) and yaw (rad)."""
         if self._small_angle:
             return self._small_angle_map(ax, ay, az, yaw_rad)
-        f_up = max(GRAVITY_MPS2 - az, self._f_up_min_mps2)
+        f_up_wanted = GRAVITY_MPS2 - az
+        f_up = max(f_up_wanted, self._f_up_min_mps2)
         f_h = math.hypot(ax, ay)
         f_h_max = f_up * self._tan_tilt_max
         f_total = math.hypot(f_h, f_up)
@@ -92,7 +107,8 @@ class AccelerationToAttitude:
                 f_h_max = 0.0
             else:
                 f_h_max = min(f_h_max, math.sqrt(self._f_max_mps2**2 - f_up**2))
-        if f_h > f_h_max:
+        self._tilt_limited = f_h > f_h_max
+        if self._tilt_limited:
             # Normalise by the larger component first: exact even when hypot overflowed.
             m = max(abs(ax), abs(ay))
             ux, uy = ax / m, ay / m
@@ -102,6 +118,7 @@ class AccelerationToAttitude:
         f_total = math.hypot(f_h, f_up)
         thrust = self._hover_thrust * f_total / GRAVITY_MPS2
         thrust = min(max(thrust, self._thrust_min), self._thrust_max)
+        self._thrust_limited = f_up != f_up_wanted
         inv = 1.0 / f_total
         return _body_z_to_quaternion(-ax * inv, -ay * inv, f_up * inv, yaw_rad), thrust
 
@@ -111,14 +128,18 @@ class AccelerationToAttitude:
         """The authors' ``safeY6`` mapping (class docstring)."""
         c, s = math.cos(yaw_rad), math.sin(yaw_rad)
         lim = self._tilt_max_rad
-        pitch = min(max(-(ax * c + ay * s) / GRAVITY_MPS2, -lim), lim)
-        roll = min(max((-ax * s + ay * c) / GRAVITY_MPS2, -lim), lim)
-        thrust = (
+        pitch_wanted = -(ax * c + ay * s) / GRAVITY_MPS2
+        roll_wanted = (-ax * s + ay * c) / GRAVITY_MPS2
+        pitch = min(max(pitch_wanted, -lim), lim)
+        roll = min(max(roll_wanted, -lim), lim)
+        self._tilt_limited = pitch != pitch_wanted or roll != roll_wanted
+        thrust_wanted = (
             self._hover_thrust
             * (1.0 - az / GRAVITY_MPS2)
             * (1.0 / math.cos(roll) + 1.0 / math.cos(pitch) - 1.0)
         )
-        thrust = min(max(thrust, self._thrust_min), self._thrust_max)
+        thrust = min(max(thrust_wanted, self._thrust_min), self._thrust_max)
+        self._thrust_limited = thrust != thrust_wanted
         return euler_to_quaternion(roll, pitch, yaw_rad), thrust
 
 

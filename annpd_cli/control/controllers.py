@@ -176,11 +176,12 @@ class AnnPdController(_AccelerationController):
 
     Three independent networks (x, y, z NED), as the authors' code (their yaw network is
     commented out). ``seed`` fixes the networks' initial weights (one child stream per axis).
-    The networks keep learning while the tilt or thrust limit saturates the output, as the
-    authors' code does; the weight bound (|u_ANN| ≤ what the limits can deliver) caps that windup.
+    By default the networks keep learning while the tilt or thrust limit saturates the output, as
+    the authors' code does, and the weight bound caps that windup; ``learn_while_saturated=False``
+    (``AnnParams``) pauses learning instead.
     """
 
-    __slots__ = ("_ann", "_pd")
+    __slots__ = ("_ann", "_learn_xy_saturated", "_learn_z_saturated", "_pd")
 
     def __init__(
         self, hover_thrust: float, gains: ControllerGains | None = None, seed: int | None = None
@@ -193,6 +194,8 @@ class AnnPdController(_AccelerationController):
             _make_ann(params, s)
             for params, s in zip((gains.ann_xy, gains.ann_xy, gains.ann_z), seeds)
         )
+        self._learn_xy_saturated = gains.ann_xy.learn_while_saturated
+        self._learn_z_saturated = gains.ann_z.learn_while_saturated
 
     @property
     def networks(self) -> tuple[SlidingModeANN, SlidingModeANN, SlidingModeANN]:
@@ -211,9 +214,14 @@ class AnnPdController(_AccelerationController):
         if not _all_finite(ex, ey, ez, edx, edy, edz, upx, upy, upz):
             return None
         nx, ny, nz = self._ann
-        uax = nx.update(ex, edx, upx, dt_s)
-        uay = ny.update(ey, edy, upy, dt_s)
-        uaz = nz.update(ez, edz, upz, dt_s)
+        # Conditional learning looks at the previous output (this sample's is not known before
+        # the networks have run); dt = 0 evaluates a network without a learning step.
+        mapper = self._mapper
+        dt_xy = 0.0 if not self._learn_xy_saturated and mapper.tilt_limited else dt_s
+        dt_z = 0.0 if not self._learn_z_saturated and mapper.thrust_limited else dt_s
+        uax = nx.update(ex, edx, upx, dt_xy)
+        uay = ny.update(ey, edy, upy, dt_xy)
+        uaz = nz.update(ez, edz, upz, dt_z)
         return (
             upx - uax,
             upy - uay,

@@ -118,6 +118,10 @@ class AnnParams:
     hidden: str = "code"
     """Hidden layer: "code" (the authors': v_ji = 1, σ = saturation, so h̄ ≡ 1/n2) or
     "logistic" (eq 17 with a logistic σ and fixed seeded v_ji ~ U[−1, 1])."""
+    learn_while_saturated: bool = True
+    """True = faithful (the authors' code learns whatever the output limits do); False =
+    conditional learning: no step of eq 25 while the attitude mapping's tilt limit (horizontal
+    networks) or thrust limit (vertical network) cut the previous output (reference §7.4)."""
 
 
 ANN_XY_DEFAULT = AnnParams(

@@ -57,8 +57,8 @@ def load_gains(path: str | Path) -> ControllerGains:
     """The default ``ControllerGains`` with the overrides of the TOML file at ``path``.
 
     Raises ``GainsError`` for a missing or unreadable file, a TOML syntax error, an unknown key, a
-    value of the wrong type (a table for a scalar or the reverse, a string for a number, a bool
-    anywhere but a bool, a float for an int), a non-finite or negative number (every gain, limit
+    value of the wrong type (a table for a scalar or the reverse, a string for a number, a boolean
+    for anything but a flag, a number for a flag, a float for an int), a non-finite or negative number (every gain, limit
     and rate here is ≥ 0), an unknown choice, or a combination the controllers refuse (e.g.
     α0 > α_max, or a tilt limit ≥ 90°).
     """
@@ -105,7 +105,11 @@ def _override(default, table: dict, prefix: str, error):
 
 
 def _scalar(value, kind: type, key: str, field: str, error):
-    """One checked scalar value of type ``kind`` (float, int or str)."""
+    """One checked scalar value of type ``kind`` (bool, float, int or str)."""
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise error(field, f"must be true or false, got {_toml_type(value)}")
+        return value
     if kind is float:
         # TOML has no float-only literal for whole numbers: 6 means 6.0 here.
         if isinstance(value, bool) or not isinstance(value, (int, float)):
