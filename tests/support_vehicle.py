@@ -12,6 +12,11 @@ Usage::
 The vehicle sends its offboard link to ``offboard_port`` (where the client listens, like 14540)
 and binds ``offboard_local_port`` (like 14580); likewise ``gcs_port`` / ``gcs_local_port``.
 On exit it gets SIGTERM, then SIGKILL if it has not stopped within 5 s.
+
+Also here: :func:`exit_counters` (the endpoint counters of the vehicle's exit line), a minimal
+pymavlink client (:func:`mavlink_client`, :func:`command_long`, ...), :class:`LockstepClient` (one
+setpoint per sample, as contracts §3 asks), :class:`GcsWatcher` (a passive ground station that
+records modes and vehicle time) and :func:`write_short_mission` (a 9 s flight for ``annpd fly``).
 """
 
 from __future__ import annotations

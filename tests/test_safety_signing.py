@@ -43,6 +43,12 @@ def test_key_forms_agree_on_both_ends_and_with_mavproxy(tmp_path):
         assert load_signing_key(tmp_path / name) == key, name    # annpd
 
 
+def test_annpd_sim_names_an_unreadable_key_in_one_line(tmp_path):
+    out = annpd("sim", "--signing-key", tmp_path / "missing.key", netns=False, timeout_s=60)
+    assert out.returncode == 2 and out.stdout == ""
+    assert len(out.stderr.strip().splitlines()) == 1 and "missing.key" in out.stderr
+
+
 def test_signed_builtin_flight_completes(tmp_path, key_file, short_mission):
     out = annpd("fly", short_mission, "--speed", "max", "--signing-key", key_file, "--log-dir", tmp_path / "logs",
                 timeout_s=120)
