@@ -64,6 +64,7 @@ _POSITION_MODES = {
     FlightMode.POSCTL, FlightMode.ALTCTL, FlightMode.AUTO_TAKEOFF, FlightMode.AUTO_LOITER,
     FlightMode.AUTO_RTL, FlightMode.AUTO_LAND,
 }
+_ON_GROUND = LandedState.ON_GROUND
 _SUPPORTED_MODES = _POSITION_MODES | {FlightMode.OFFBOARD, FlightMode.STABILIZED, FlightMode.MANUAL}
 _OFFBOARD_LOSS_MODES = {
     0: FlightMode.POSCTL, 1: FlightMode.ALTCTL, 2: FlightMode.STABILIZED, 3: FlightMode.AUTO_RTL,
@@ -117,6 +118,8 @@ class Autopilot:
         self._attitude_every = max(1, round(1.0 / (ATTITUDE_RATE_HZ * step_dt_s)))
         self._navigator_every = max(1, round(1.0 / (NAVIGATOR_RATE_HZ * step_dt_s)))
         self._commander_every = max(1, round(1.0 / (COMMANDER_RATE_HZ * step_dt_s)))
+        self._navigator_dt_s = self._navigator_every * step_dt_s
+        self._inv_dt_s = 1.0 / step_dt_s
         self._dgyro_alpha = step_dt_s / (step_dt_s + 1.0 / (2.0 * math.pi * DGYRO_CUTOFF_HZ))
         self._allocator = Allocator(airframe)
         self._att = AttitudeControl(AttitudeGains())
@@ -404,38 +407,40 @@ class Autopilot:
         """Run every loop due at ``time_us``; returns the motor commands for the next physics step."""
         self._time_us = time_us
         step = self._step
-        self._step += 1
-        dt_s = self._dt_s
+        self._step = step + 1
         if step % self._commander_every == 0:
             self._apply_params()
             self._commander_tick()
         if step % self._navigator_every == 0:
-            self._navigator_tick(self._navigator_every * dt_s)
-        if step % self._attitude_every == 0 and self._rate_sp_direct is None:
-            self._att.set_attitude_setpoint(self.attitude_sp_q, self._yaw_rate_ff)
-            self._rate.set_rate_setpoint(self._att.update(self._est_q))
-        elif self._rate_sp_direct is not None:
-            self._rate.set_rate_setpoint(self._rate_sp_direct)
+            self._navigator_tick(self._navigator_dt_s)
+        rate_control = self._rate
+        rate_sp_direct = self._rate_sp_direct  # set by the navigator tick above
+        if rate_sp_direct is not None:
+            rate_control.set_rate_setpoint(rate_sp_direct)
+        elif step % self._attitude_every == 0:
+            att = self._att
+            att.set_attitude_setpoint(self.attitude_sp_q, self._yaw_rate_ff)
+            rate_control.set_rate_setpoint(att.update(self._est_q))
         # Angular acceleration for the rate D term: differenced gyro, 30 Hz low-pass (IMU_DGYRO_CUTOFF).
         rx, ry, rz = rate = self._est_rate
         px, py, pz = self._prev_rate
         self._prev_rate = rate
         a = self._dgyro_alpha
-        inv_dt = 1.0 / dt_s
+        inv_dt = self._inv_dt_s
         ax, ay, az = self._ang_acc
         ax += a * ((rx - px) * inv_dt - ax)
         ay += a * ((ry - py) * inv_dt - ay)
         az += a * ((rz - pz) * inv_dt - az)
-        self._ang_acc = (ax, ay, az)
+        ang_acc = self._ang_acc = (ax, ay, az)
         if not self.armed:
-            self._rate.reset_integral()
+            rate_control.reset_integral()
             self.motor_commands = [0.0] * 6
             return self.motor_commands
         alloc = self._allocator
-        self._rate.set_saturation(alloc.saturation_positive, alloc.saturation_negative)
-        torque = self._rate.update(rate, self._ang_acc, dt_s, self.landed_state == LandedState.ON_GROUND)
-        self.motor_commands = alloc.update(self.thrust_sp, torque)
-        return self.motor_commands
+        rate_control.set_saturation(alloc.saturation_positive, alloc.saturation_negative)
+        torque = rate_control.update(rate, ang_acc, self._dt_s, self.landed_state is _ON_GROUND)
+        commands = self.motor_commands = alloc.update(self.thrust_sp, torque)
+        return commands
 
     def _commander_tick(self) -> None:
         """Land detector, landed state, auto-disarm and the offboard-loss failsafe."""
