@@ -63,8 +63,14 @@ class AttitudeControl:
         q_mix = q_mul(q_conj(qd_red), qd)
         if q_mix[0] < 0.0:
             q_mix = (-q_mix[0], -q_mix[1], -q_mix[2], -q_mix[3])
-        mw = min(1.0, max(-1.0, q_mix[0]))
-        mz = min(1.0, max(-1.0, q_mix[3]))
+        # Clamps written out as the builtins compare (max(a, b) = b if b > a else a; min likewise),
+        # so NaN goes the same way; no builtin calls in the 250 Hz loop.
+        mw = q_mix[0]
+        mw = mw if mw > -1.0 else -1.0
+        mw = mw if mw < 1.0 else 1.0
+        mz = q_mix[3]
+        mz = mz if mz > -1.0 else -1.0
+        mz = mz if mz < 1.0 else 1.0
         yaw_w = self._yaw_w
         qd = q_mul(qd_red, (math.cos(yaw_w * math.acos(mw)), 0.0, 0.0, math.sin(yaw_w * math.asin(mz))))
         qe = q_mul(q_conj(q), qd)
@@ -81,11 +87,10 @@ class AttitudeControl:
             ry += bz[1] * ff
             rz += bz[2] * ff
         mx, my, mz_ = self._rate_max
-        return (
-            min(mx, max(-mx, rx)),
-            min(my, max(-my, ry)),
-            min(mz_, max(-mz_, rz)),
-        )
+        rx = rx if rx > -mx else -mx
+        ry = ry if ry > -my else -my
+        rz = rz if rz > -mz_ else -mz_
+        return (rx if rx < mx else mx, ry if ry < my else my, rz if rz < mz_ else mz_)
 
 
 _INV_400_DEG = 1.0 / math.radians(400.0)
