@@ -125,8 +125,6 @@ def test_require_signing_refuses_an_unsigned_vehicle_in_one_line(tmp_path, key_f
     assert len(lines) == 1 and "not signed" in lines[0], out.stderr
 
 
-@pytest.mark.xfail(strict=True, reason="client: pymavlink's allow_unsigned_callback also admits frames whose "
-                                       "signature is wrong; Link._dispatch must drop signed frames with _signed False")
 def test_link_drops_a_heartbeat_signed_with_another_key(udp_ports):
     """Without --require-signing the client accepts unsigned messages, but a message signed with
     another key is an intruder's and must still be dropped (Link's docstring says so)."""
