@@ -82,12 +82,14 @@ def test_fail_motor_needs_the_vehicles_key(tmp_path, key_file):
                    annpd_background("fail", "motor", "2", "--connect", f"udpin://127.0.0.1:{vehicle.offboard_port}",
                                     "--signing-key", other_key, "--timeout", "3", netns=False)]
         outputs = [process.communicate(timeout=60) for process in refused]
-    for process, (stdout, stderr) in zip(refused, outputs):
+    for process, (stdout, stderr), why in zip(refused, outputs, ("no answer", "not signed with our key")):
         assert process.returncode != 0 and "ACCEPTED" not in stdout, stderr
-        assert "no answer" in stderr, stderr
+        errors = [line for line in stderr.splitlines() if line.startswith("annpd:")]
+        assert len(errors) == 1 and why in errors[0], stderr
     counters = exit_counters(vehicle.stderr_text)
-    # Each refused run sent at least the command's 4 tries and its parameter reads, all dropped.
-    assert counters["bad_signature"] >= 8, counters
+    # The unsigned run sent the command's 4 tries (and parameter reads): all dropped. The run with
+    # another key refuses the vehicle's signature itself and sends no command.
+    assert counters["bad_signature"] >= 4, counters
 
 
 def test_signed_vehicle_drops_an_unsigned_clients_commands_and_setpoints(key_file):
