@@ -52,10 +52,10 @@ def random_message(rng: random.Random, cls, target_system: int) -> mavlink.MAVLi
     """An instance of the message class ``cls`` with random field values; half of the time its
     target (if it has one) is ``target_system``/1, so that the handlers, not only the targeting
     rule, see the random content."""
-    lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
+    lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths, strict=True))
     aimed = rng.random() < 0.5
     values = []
-    for name, field_type in zip(cls.fieldnames, cls.fieldtypes):
+    for name, field_type in zip(cls.fieldnames, cls.fieldtypes, strict=True):
         length = lengths[name]
         if aimed and name in ("target_system", "target_component"):
             values.append(target_system if name == "target_system" else 1)

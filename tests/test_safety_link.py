@@ -7,6 +7,7 @@ Costs about 20 s: a 2 s command timeout, the vehicle at 10x for its 10 s data-li
 from __future__ import annotations
 
 import csv
+import itertools
 import socket
 import threading
 import time
@@ -77,7 +78,7 @@ def test_unanswered_command_is_sent_four_times_then_times_out(udp_ports):
     assert result == RESULT_TIMEOUT
     sends = autopilot.command_times_s
     assert len(sends) == 4                                   # MAVSDK: 1 try + 3 retries
-    gaps = [b - a for a, b in zip(sends, sends[1:])]
+    gaps = [b - a for a, b in itertools.pairwise(sends)]
     assert all(gap == pytest.approx(0.5, abs=0.1) for gap in gaps), gaps
     assert elapsed_s == pytest.approx(2.0, abs=0.2)
 

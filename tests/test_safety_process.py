@@ -13,13 +13,13 @@ import subprocess
 import sys
 import time
 
+from conftest import free_udp_ports
 from support_cli import annpd, annpd_background
 from support_vehicle import (LISTENING_RE, GcsWatcher, LockstepClient, mavlink, mavlink_client, say_hello,
                              start_vehicle, write_short_mission)
 
 from annpd_cli.flightlog import FLIGHT_CSV_COLUMNS
 from annpd_cli.link.px4 import mode_name
-from conftest import free_udp_ports
 
 OFFBOARD_LOSS_TIMEOUT_S = 1.0   # COM_OF_LOSS_T's default
 GCS_ATTITUDE_RATE_HZ = 100.0    # fine vehicle-time stamps on the watching link

@@ -82,7 +82,7 @@ def test_fail_motor_needs_the_vehicles_key(tmp_path, key_file):
                    annpd_background("fail", "motor", "2", "--connect", f"udpin://127.0.0.1:{vehicle.offboard_port}",
                                     "--signing-key", other_key, "--timeout", "3", netns=False)]
         outputs = [process.communicate(timeout=60) for process in refused]
-    for process, (stdout, stderr), why in zip(refused, outputs, ("no answer", "not signed with our key")):
+    for process, (stdout, stderr), why in zip(refused, outputs, ("no answer", "not signed with our key"), strict=True):
         assert process.returncode != 0 and "ACCEPTED" not in stdout, stderr
         errors = [line for line in stderr.splitlines() if line.startswith("annpd:")]
         assert len(errors) == 1 and why in errors[0], stderr
