@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from sim.autopilot.autopilot import FAILURE_OFF, FAILURE_OK, MOTOR_UNIT, SEVERITY_CRITICAL, SEVERITY_INFO, Autopilot
 from sim.autopilot.modes import CommandResult, FlightMode, LandedState
@@ -47,12 +48,14 @@ class VehicleConfig:
     gust_speed_mps: float = 0.0
 
 
-@dataclass(frozen=True, slots=True)
-class Telemetry:
+class Telemetry(NamedTuple):
     """A snapshot of what the endpoint streams. Estimate fields = what PX4's EKF would publish.
 
     Frames: local NED (m, m/s, m/s²; origin = home), body FRD (rad/s), quaternions (w, x, y, z)
     body → NED. ``motor_outputs`` are the commands 0..1 sent to the ESCs (a dead rotor reads 0.0).
+    Immutable. A named tuple rather than a frozen dataclass because the endpoint builds one for
+    most physics steps: a frozen dataclass's ``__init__`` sets each of its 34 fields through
+    ``object.__setattr__`` and cost about as much as a whole physics step.
     """
 
     time_us: int

@@ -196,7 +196,7 @@ def _golden_flight(config: VehicleConfig) -> str:
     """
     v = Vehicle(config)
     h = hashlib.sha256()
-    fields = Telemetry.__slots__
+    fields = Telemetry._fields
     for k in range(9000):
         if k == 600:
             v.arm()
