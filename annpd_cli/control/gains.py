@@ -39,12 +39,24 @@ become these (reference/algorithm.md §3.1, §2.4):
     1-10) and ANN-PD's u_ANN,y settles at 0.6-1.5 m/s² there, so 2.0 covers the scenario's own
     disturbance with ~25 % margin. The former bound, g·tan 50° = 11.7 m/s², let the network wind
     up to it during the tilt-saturated 20 m/s dash (u_PD ≈ 90 m/s² for 5 s, nothing the network
-    can add passes the tilt limit), after which it unwound at α_max for ~4 s and carried the
-    vehicle ~11 m past the mapping's start. Measured (seeds 1-10, mean Euclidean error): 4.21 m
-    with 11.7, 4.19 m with PD alone, 4.11 m with 2.0 (paired against PD alone −0.082 ± 0.009 m,
-    10/10 landed); 1.0 m/s² gained another 0.017 m but clips the 1.5 m/s² that seed 1 needs.
+    can add passes the tilt limit), after which it took ~4 s at α_max to unwind, on top of the
+    PD's own overshoot at the end of the dash (mapping phase 2.87 m, against 2.63 m for PD alone). Measured with ``annpd compare`` (mean Euclidean
+    error, paired differences ± standard error): seeds 1-10, 4.21 m with 11.7 (seed 4 never
+    touched down), 4.19 m with PD alone, 4.11 m with 2.0 (−0.082 ± 0.009 m against PD alone,
+    10/10 landed); held-out seeds 11-20, −0.071 ± 0.012 m against PD alone and −0.19 ± 0.04 m
+    against 11.7 (seeds whose flight hit the simulator's velocity jumps left out). 1.0 m/s²
+    gained another 0.017 m but clips the 1.5 m/s² seed 1 needs; 0.5 and 4.0 were worse. On
+    ``dash.toml`` 2.0 still costs +0.25 m against PD alone (7.56 against 7.31 m: the windup
+    is bounded, not gone); 11.7 cost +0.79 m there and landed 3 of 5.
   * vertically g: the lost rotor needs u_ANN,z ≈ 3-3.9 m/s², and a 30 % mass error 0.3·g; a
     5 m/s² bound measured the same as g (4.132 against 4.131 m), so the wider one is kept.
+- α0, γ, α_max, the hidden layer and the boundary layer stay as derived: on paper.toml seeds 1-10
+  γ × 4 or × 1/4, α_max × 3, a 0.5 m/s² boundary layer and the logistic layer each moved the mean
+  error by less than 0.03 m, within the seed-to-seed spread of the differences.
+- Learning while saturated stays on (faithful). ``learn_while_saturated=False`` (conditional
+  learning, reference/algorithm.md §7.4) measured a further −0.024 ± 0.009 m on paper.toml
+  seeds 1-10 and cut dash.toml's cost against PD alone from +0.25 to +0.045 m, but neither the
+  paper nor the authors' code pauses learning, so it is an option, not the default.
 """
 
 from __future__ import annotations
