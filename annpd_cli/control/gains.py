@@ -50,9 +50,11 @@ become these (reference/algorithm.md §3.1, §2.4):
     is bounded, not gone); 11.7 cost +0.79 m there and landed 3 of 5.
   * vertically g: the lost rotor needs u_ANN,z ≈ 3-3.9 m/s², and a 30 % mass error 0.3·g; a
     5 m/s² bound measured the same as g (4.132 against 4.131 m), so the wider one is kept.
-- α0, γ, α_max, the hidden layer and the boundary layer stay as derived: on paper.toml seeds 1-10
-  γ × 4 or × 1/4, α_max × 3, a 0.5 m/s² boundary layer and the logistic layer each moved the mean
-  error by less than 0.03 m, within the seed-to-seed spread of the differences.
+- α0, γ, α_max, the hidden layer and the boundary layer stay as derived. On paper.toml seeds
+  1-10 with a small weight bound, γ × 4 (bounds 1.0 and 4.0), α_max × 3 (bound 4.0), a 0.5 m/s²
+  boundary layer (bound 2.0) and the logistic hidden layer (bounds 1.0 and 2.0) each moved the
+  mean error by at most 0.03 m, about two standard errors of the paired difference or less;
+  with the old 11.7 bound, γ × 4 and γ × 1/4 gained 0.05-0.06 m, as much as the bound 4.0 alone.
 - Learning while saturated stays on (faithful). ``learn_while_saturated=False`` (conditional
   learning, reference/algorithm.md §7.4) measured a further −0.024 ± 0.009 m on paper.toml
   seeds 1-10 and cut dash.toml's cost against PD alone from +0.25 to +0.045 m, but neither the
