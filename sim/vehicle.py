@@ -252,7 +252,10 @@ class Vehicle:
         lat = cfg.home_lat_deg + math.degrees(pos[0] / EARTH_RADIUS_M)
         lon = cfg.home_lon_deg + math.degrees(pos[1] / (EARTH_RADIUS_M * self._cos_home_lat))
         failed = phys.rotor_failed
-        outputs = tuple(0.0 if failed[i] else c for i, c in enumerate(ap.motor_commands))
+        if True in failed:
+            outputs = tuple([0.0 if f else c for c, f in zip(ap.motor_commands, failed)])
+        else:
+            outputs = tuple(ap.motor_commands)
         if ap.failsafe:
             status = MAV_STATE_CRITICAL
         elif ap.armed:
@@ -261,7 +264,7 @@ class Vehicle:
             status = MAV_STATE_STANDBY
         valid = nav.local_position_valid
         self._telemetry = Telemetry(
-            time_us=self.time_us, armed=ap.armed, mode=ap.nav_mode, landed_state=ap.landed_state,
+            time_us=self._step * self._STEP_US, armed=ap.armed, mode=ap.nav_mode, landed_state=ap.landed_state,
             system_status=status, failsafe=ap.failsafe,
             position_ned_m=pos, velocity_ned_mps=nav.velocity_ned_mps,
             acceleration_ned_mps2=nav.acceleration_ned_mps2, attitude_q_wxyz=nav.attitude_q,
