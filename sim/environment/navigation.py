@@ -85,6 +85,9 @@ class NavigationEstimator:
         self._gps_bias_noise = NormalStream3(seed, "gps.bias")
         self._gps_bias = [0.0, 0.0, 0.0]
         self._accel_lp = step_dt_s / (step_dt_s + 1.0 / (2.0 * math.pi * params.accel_lowpass_hz))
+        # Per-step constants of the 500 Hz update (the same products it would form every step).
+        self._att_half_sigma_rad = 0.5 * params.attitude_sigma_rad
+        self._half_dt2_s2 = 0.5 * step_dt_s * step_dt_s
         self._history: deque[tuple[float, float, float, float, float, float]] = deque(maxlen=self._delay_steps + 1)
         self._pending: deque[tuple[int, tuple, tuple]] = deque()
         self._fixes = 0
@@ -103,7 +106,7 @@ class NavigationEstimator:
                attitude_q: Quat, rate_frd_radps: Vec3) -> None:
         """Sample the sensors on the true state at the end of a physics step and update the estimate."""
         step = self._step
-        self._step += 1
+        self._step = step + 1
         if not self.noise:
             self.position_ned_m = position_ned_m
             self.velocity_ned_mps = velocity_ned_mps
@@ -114,7 +117,7 @@ class NavigationEstimator:
         p_ = self.params
         dt = self._dt
         # Attitude and rates: truth plus small noise (a small-angle rotation on the body side).
-        s = 0.5 * p_.attitude_sigma_rad
+        s = self._att_half_sigma_rad
         nx, ny, nz = self._att_noise.next()
         dx, dy, dz = nx * s, ny * s, nz * s
         w, x, y, z = attitude_q
@@ -133,7 +136,7 @@ class NavigationEstimator:
         nx, ny, nz = self._accel_noise.next()
         sa = p_.accel_sigma_mps2
         lp = self._accel_lp
-        half_dt2 = 0.5 * dt * dt
+        half_dt2 = self._half_dt2_s2
         ax = acceleration_ned_mps2[0] + nx * sa
         ay = acceleration_ned_mps2[1] + ny * sa
         az = acceleration_ned_mps2[2] + nz * sa
