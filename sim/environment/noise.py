@@ -7,6 +7,7 @@ the existing ones. Draws come in blocks so the 500 Hz loop pays ~0.1 µs per sam
 from __future__ import annotations
 
 import zlib
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -23,17 +24,15 @@ class NormalStream:
 
     def __init__(self, seed: int, source: str) -> None:
         self._rng = noise_generator(seed, source)
-        self._block: list[float] = []
-        self._index = 0
+        self._samples: Iterator[float] = iter(())
 
     def next(self) -> float:
         """One N(0, 1) sample."""
-        if self._index >= len(self._block):
-            self._block = self._rng.standard_normal(_BLOCK).tolist()
-            self._index = 0
-        v = self._block[self._index]
-        self._index += 1
-        return v
+        try:
+            return next(self._samples)
+        except StopIteration:  # block used up (a try costs nothing in the common case)
+            self._samples = iter(self._rng.standard_normal(_BLOCK).tolist())
+            return next(self._samples)
 
 
 class NormalStream3:
@@ -41,14 +40,12 @@ class NormalStream3:
 
     def __init__(self, seed: int, source: str) -> None:
         self._rng = noise_generator(seed, source)
-        self._block: list[tuple[float, float, float]] = []
-        self._index = 0
+        self._samples: Iterator[tuple[float, float, float]] = iter(())
 
     def next(self) -> tuple[float, float, float]:
         """Three N(0, 1) samples."""
-        if self._index >= len(self._block):
-            self._block = [tuple(r) for r in self._rng.standard_normal((_BLOCK, 3)).tolist()]
-            self._index = 0
-        v = self._block[self._index]
-        self._index += 1
-        return v
+        try:
+            return next(self._samples)
+        except StopIteration:  # block used up
+            self._samples = iter([tuple(r) for r in self._rng.standard_normal((_BLOCK, 3)).tolist()])
+            return next(self._samples)
