@@ -51,7 +51,7 @@ class Allocator:
         self._roll = tuple(float(v) for v in mix[:, 1])
         self._pitch = tuple(float(v) for v in mix[:, 2])
         self._yaw = tuple(float(v) for v in mix[:, 3])
-        self._rows_tp = tuple(zip(self._thrust, self._roll, self._pitch, strict=True))
+        self._rows_tpy = tuple(zip(self._thrust, self._roll, self._pitch, self._yaw, strict=True))
         # Effectiveness (pseudo-inverse of the mix): what torque a command vector delivers.
         eff = np.linalg.pinv(mix)
         self._eff_torque = tuple(tuple(float(v) for v in eff[k]) for k in (1, 2, 3))
@@ -63,15 +63,18 @@ class Allocator:
         """Allocate; returns (and keeps in ``commands``) the six motor commands, clipped to 0..1."""
         tx, ty, tz = torque
         tv, rv, pv, yv = self._thrust, self._roll, self._pitch, self._yaw
-        # One plain loop (no comprehensions, no min/max calls): this runs at 500 Hz.
-        sp = []
-        full = []
+        # One plain loop over preallocated lists (no comprehensions, appends or min/max calls):
+        # this runs at 500 Hz.
+        sp = [0.0] * ROTOR_COUNT
+        full = [0.0] * ROTOR_COUNT
         in_range = True
-        for (t, r, p), y in zip(self._rows_tp, yv):
+        i = 0
+        for t, r, p, y in self._rows_tpy:
             c = t * thrust + r * tx + p * ty
             f = c + y * tz
-            sp.append(c)
-            full.append(f)
+            sp[i] = c
+            full[i] = f
+            i += 1
             if not (0.0 <= c <= 1.0 and 0.0 <= f <= 1.0):
                 in_range = False
         # Fast path: nothing saturated (the common case) needs no desaturation and misses no torque.
