@@ -5,8 +5,8 @@ while the test sends both ports, between the client's control steps, seeded garb
 well-framed frames of ids the dialect does not know, and one message of every common-dialect type
 with random field values, from random other sysids and from the client's own. The vehicle must go on
 hovering (within POSITION_BOUND_M of the setpoint, OFFBOARD, armed), exit cleanly, and its exit
-counters must show what it dropped. Costs about 10 s. In-process hypothesis fuzz of the receive
-path is in tests/test_sim_mavlink_receive.py.
+counters must show what it dropped; once unsigned, once signed. Costs about 7 s. In-process
+hypothesis fuzz of the receive path is in tests/test_sim_mavlink_receive.py.
 """
 
 from __future__ import annotations
@@ -16,10 +16,12 @@ import random
 import socket
 import struct
 
+import pytest
 from support_vehicle import (CLIENT_COMPID, CLIENT_SYSID, LockstepClient, exit_counters, mavlink, mavlink_client,
                              say_hello, start_vehicle)
 
 from annpd_cli.link.px4 import mode_name
+from sim.mavlink.signing import UNSIGNED_ALLOWED_IDS
 
 # Aimed random content can be a valid order: with seed 3 a random mode change reaches POSCTL, which
 # PX4 would obey from anyone on an unsigned link too (that is what --signing-key is for). Seed 6's
@@ -32,6 +34,7 @@ DATAGRAMS_PER_STEP = 8      # fuzz datagrams sent to each port between two contr
 HOVER_NED_M = (0.0, 0.0, -2.0)
 SETTLE_S = 2.0              # hover before the fuzz starts
 POSITION_BOUND_M = 0.5      # the hover holds this close to its setpoint throughout the fuzz
+KEY = bytes(range(32))      # the signed run's key (vehicle and client)
 
 _INT_RANGES = {"int8_t": (-2**7, 2**7 - 1), "uint8_t": (0, 2**8 - 1), "int16_t": (-2**15, 2**15 - 1),
                "uint16_t": (0, 2**16 - 1), "int32_t": (-2**31, 2**31 - 1), "uint32_t": (0, 2**32 - 1),
@@ -94,11 +97,20 @@ def fuzz_datagrams(seed: int, target_system: int) -> list[bytes]:
     return datagrams
 
 
-def test_vehicle_keeps_hovering_under_fuzz_on_both_ports():
+@pytest.mark.parametrize("signed", [False, True], ids=["unsigned", "signed"])
+def test_vehicle_keeps_hovering_under_fuzz_on_both_ports(tmp_path, signed):
+    """Unsigned, the aimed garbage reaches the handlers; signed (the client signs, the fuzz does
+    not), everything but PX4's unsigned allowlist is dropped before them."""
+    vehicle_args = ["--seed", "3"]
+    if signed:
+        (tmp_path / "fuzz.key").write_bytes(KEY)
+        vehicle_args += ["--signing-key", str(tmp_path / "fuzz.key")]
     intruder_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    with start_vehicle("--seed", "3", speed="max") as vehicle:
+    with start_vehicle(*vehicle_args, speed="max") as vehicle:
         datagrams = fuzz_datagrams(SEED, vehicle.sysid)
         conn = mavlink_client(vehicle.offboard_port)
+        if signed:
+            conn.setup_signing(KEY, sign_outgoing=True)
         client = LockstepClient(conn, vehicle.sysid)
         offboard = ("127.0.0.1", vehicle.offboard_local_port)
         gcs = ("127.0.0.1", vehicle.gcs_local_port)
@@ -135,6 +147,12 @@ def test_vehicle_keeps_hovering_under_fuzz_on_both_ports():
     assert worst_m < POSITION_BOUND_M
     assert counters["datagrams"] >= 2 * len(datagrams)
     assert counters["malformed"] >= RANDOM_DATAGRAMS            # random bytes on each port, mostly
-    assert counters["unknown"] >= UNKNOWN_FRAMES
-    assert counters["off_target"] > 0 and counters["ignored"] > 0
     assert counters["handler_errors"] == 0, vehicle.stderr_text
+    if signed:
+        # Every well-formed message but the allowlisted few, on both ports, is refused unread.
+        well_formed = 2 * ROUNDS * len(mavlink.mavlink_map)
+        assert counters["bad_signature"] >= 2 * (well_formed - 2 * ROUNDS * len(UNSIGNED_ALLOWED_IDS))
+        assert counters["off_target"] == 0 and counters["rejected"] == 0
+    else:
+        assert counters["unknown"] >= UNKNOWN_FRAMES
+        assert counters["off_target"] > 0 and counters["ignored"] > 0
