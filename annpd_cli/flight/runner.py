@@ -33,6 +33,11 @@ FAILURE_TYPE_OFF = 1
 # flying and spools the thrust down, as PX4's own landing does once its land detector sees ground
 # contact; touchdown itself is the vehicle's word (EXTENDED_SYS_STATE ON_GROUND).
 GROUND_CONTACT_HEIGHT_M = 0.10
+# ... or, with the reference below ground, the estimate within STALLED_HEIGHT_M of it and its
+# vertical speed under STALLED_SPEED_MPS for STALLED_TIME_S (the GPS bias moves the ground level).
+STALLED_HEIGHT_M = 0.5
+STALLED_SPEED_MPS = 0.1
+STALLED_TIME_S = 0.5
 SPOOL_DOWN_S = 1.0
 # A failure injected by someone else (``annpd fail motor`` from another terminal) shows in the
 # vehicle's STATUSTEXT: the built-in vehicle says "Failure injected: motor N off" (or "ok", or
@@ -107,6 +112,8 @@ class MissionRunner:
         self._t0_s = 0.0
         self._events: list = []
         self._ground_contact_t_s = 0.0
+        self._stalled_samples = 0
+        self.sample_period_s = 1.0 / mission.rate_hz
         self._last_thrust = 0.0
         self._texts_seen = 0
 
@@ -239,8 +246,14 @@ class MissionRunner:
         landing = t_s >= plan.phases[-1].t_start_s and plan.phases[-1].type == "land"
         if landing and not state.ground_contact:
             ground_z = self.start_position_ned_m[2]
-            if (ground_z - plan.reference(t_s).position_ned_m[2] <= GROUND_CONTACT_HEIGHT_M
-                    and ground_z - estimate.position_ned_m[2] <= GROUND_CONTACT_HEIGHT_M):
+            height_m = ground_z - estimate.position_ned_m[2]
+            reference_down = ground_z - plan.reference(t_s).position_ned_m[2] <= GROUND_CONTACT_HEIGHT_M
+            # Stopped although the reference goes on down: on the ground, whatever a drifting GPS
+            # bias says the height is (the estimate's ground level moves by centimetres in a flight).
+            stalled = reference_down and height_m < STALLED_HEIGHT_M and abs(estimate.velocity_ned_mps[2]) < STALLED_SPEED_MPS
+            self._stalled_samples = self._stalled_samples + 1 if stalled else 0
+            if reference_down and (height_m <= GROUND_CONTACT_HEIGHT_M
+                                   or self._stalled_samples * self.sample_period_s >= STALLED_TIME_S):
                 state.ground_contact = True
                 self._ground_contact_t_s = t_s
                 tokens.append("ground_contact")
