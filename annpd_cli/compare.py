@@ -194,10 +194,12 @@ def run_compare(mission_path: Path, mission_name: str, controllers: list[str], s
     return result
 
 
-def _cell(stats: dict, digits: int = 3) -> str:
+def _cell(stats: dict, runs: int, digits: int = 3) -> str:
+    """mean ± std, with the count when some flights gave no value (so unequal means are visible)."""
     if stats["mean"] is None:
         return "-"
-    return f"{stats['mean']:.{digits}f} ± {stats['std']:.{digits}f}"
+    count = f" (n={stats['n']})" if stats["n"] < runs else ""
+    return f"{stats['mean']:.{digits}f} ± {stats['std']:.{digits}f}{count}"
 
 
 def compare_table(result: dict) -> Table:
@@ -211,7 +213,8 @@ def compare_table(result: dict) -> Table:
     for key, label, unit, _ in METRICS:
         cells = []
         for controller in controllers:
-            cells.append(_cell(result["controllers"][controller][key]))
+            entry = result["controllers"][controller]
+            cells.append(_cell(entry[key], entry["runs"]))
             paper = result["paper"].get(controller, {}).get(key)
             cells.append(f"{paper:.3f}" if paper is not None else "")
         table.add_row(f"{label} ({unit})", *cells)
