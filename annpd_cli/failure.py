@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from .link import Link, LinkTimeout, result_name
+from .link import RESULT_TIMEOUT, Link, LinkTimeout, result_name
 
 FAILURE_UNIT_SYSTEM_MOTOR = 101
 FAILURE_TYPE_OK = 0
@@ -64,7 +64,8 @@ def inject_motor_failure(url: str, motor: int, restore: bool = False, target_sys
         result = link.command(mavlink.MAV_CMD_INJECT_FAILURE, FAILURE_UNIT_SYSTEM_MOTOR, failure_type, motor)
         action = "restore" if restore else "stop"
         if result != mavlink.MAV_RESULT_ACCEPTED:
-            raise FailureRefused(f"motor {motor} {action}: sysid {link.target_system} answered {result_name(result)}")
+            answer = "gave no answer" if result == RESULT_TIMEOUT else f"answered {result_name(result)}"
+            raise FailureRefused(f"motor {motor} {action}: sysid {link.target_system} {answer}")
         return f"motor {motor} {action}: sysid {link.target_system} answered ACCEPTED"
     finally:
         link.close()
