@@ -3,8 +3,9 @@
 Position/velocity: per axis a constant-velocity Kalman filter predicted with the accelerometer at
 the physics rate and corrected by delayed GPS fixes the way PX4's LPE does
 (``src/modules/local_position_estimator/sensors/gps.cpp``: the innovation is taken against the
-estimate of the moment the fix was sampled, kept in a history buffer, and the correction applied to
-the current estimate). The gains are the filter's steady state, solved once at start. The
+estimate of the moment the fix was sampled, and the correction applied to the current estimate).
+LPE keeps a history buffer for that; with one fix in flight at a time, the estimate of the sample
+step is all of it that is ever read, so it travels with the fix. The gains are the filter's steady state, solved once at start. The
 accelerometer is modelled in NED (truth + white noise): the attitude estimate is good enough that
 the rotation error is negligible next to the noise. Attitude and rates: truth plus small white
 noise. With ``noise=False`` the estimate is the truth, without lag.
@@ -88,8 +89,8 @@ class NavigationEstimator:
         # Per-step constants of the 500 Hz update (the same products it would form every step).
         self._att_half_sigma_rad = 0.5 * params.attitude_sigma_rad
         self._half_dt2_s2 = 0.5 * step_dt_s * step_dt_s
-        self._history: deque[tuple[float, float, float, float, float, float]] = deque(maxlen=self._delay_steps + 1)
-        self._pending: deque[tuple[int, tuple, tuple]] = deque()
+        # Fixes in flight: (arrival step, position, velocity, estimate (p, v) at the sample step).
+        self._pending: deque[tuple[int, tuple, tuple, tuple]] = deque()
         self._fixes = 0
         self._step = 0
         self._p = [0.0, 0.0, 0.0]
@@ -149,13 +150,12 @@ class NavigationEstimator:
         acc_f[0] += lp * (ax - acc_f[0])
         acc_f[1] += lp * (ay - acc_f[1])
         acc_f[2] += lp * (az - acc_f[2])
-        self._history.append((pos[0], pos[1], pos[2], vel[0], vel[1], vel[2]))
         # GPS: sample now, fuse when the fix arrives after its latency.
         if step % self._gps_period_steps == 0:
             self._sample_gps(step, position_ned_m, velocity_ned_mps)
         if self._pending and self._pending[0][0] <= step:
-            _, fix_pos, fix_vel = self._pending.popleft()
-            self._fuse(fix_pos, fix_vel)
+            _, fix_pos, fix_vel, delayed = self._pending.popleft()
+            self._fuse(fix_pos, fix_vel, delayed)
         self.position_ned_m = (pos[0], pos[1], pos[2])
         self.velocity_ned_mps = (vel[0], vel[1], vel[2])
         self.acceleration_ned_mps2 = (acc_f[0], acc_f[1], acc_f[2])
@@ -173,18 +173,19 @@ class NavigationEstimator:
             self._gps_bias[i] = decay * self._gps_bias[i] + drive * nb[i]
             fix_pos.append(position_ned_m[i] + self._gps_bias[i] + sig[i] * npos[i])
             fix_vel.append(velocity_ned_mps[i] + p_.gps_vel_sigma_mps * nvel[i])
-        self._pending.append((step + self._delay_steps, tuple(fix_pos), tuple(fix_vel)))
+        pos, vel = self._p, self._v
+        delayed = (pos[0], pos[1], pos[2], vel[0], vel[1], vel[2])
+        self._pending.append((step + self._delay_steps, tuple(fix_pos), tuple(fix_vel), delayed))
 
-    def _fuse(self, fix_pos: tuple, fix_vel: tuple) -> None:
+    def _fuse(self, fix_pos: tuple, fix_vel: tuple, delayed: tuple) -> None:
+        """Fuse a fix against ``delayed``, the estimate (p, v) of the step it was sampled at."""
         pos, vel = self._p, self._v
         if self._fixes == 0:
             # First fix initialises the filter (as LPE's GPS init), shifted by the motion since.
-            delayed = self._history[0]
             for i in range(3):
                 pos[i] = fix_pos[i] + (pos[i] - delayed[i])
                 vel[i] = fix_vel[i] + (vel[i] - delayed[3 + i])
         else:
-            delayed = self._history[0]
             for i in range(3):
                 rp = fix_pos[i] - delayed[i]
                 rv = fix_vel[i] - delayed[3 + i]
