@@ -18,15 +18,23 @@ POSITION_ONLY_MASK = 0b110111111000  # SET_POSITION_TARGET_LOCAL_NED: position o
 VELOCITY_ONLY_MASK = 0b110111000111
 
 
+def _hold_5m(v: Vehicle) -> None:
+    """The OFFBOARD position setpoint 5 m above home."""
+    v.set_position_target_local_ned(POSITION_ONLY_MASK, 1, (0.0, 0.0, -5.0), (0, 0, 0), (0, 0, 0), 0.0, 0.0)
+
+
 def _airborne(noise: bool) -> Vehicle:
     """A vehicle hovering at 5 m in OFFBOARD position control (setup time is not measured)."""
     v = Vehicle(VehicleConfig(seed=1, noise=noise, wind_speed_mps=5.0, turbulence="light" if noise else "none"))
     for _ in range(600):
         v.step()
-    v.set_position_target_local_ned(POSITION_ONLY_MASK, 1, (0.0, 0.0, -5.0), (0, 0, 0), (0, 0, 0), 0.0, 0.0)
+    _hold_5m(v)
     assert v.set_mode(FlightMode.OFFBOARD) == 0 and v.arm() == 0
-    for _ in range(5000):
+    for k in range(5000):
+        if k % 10 == 0:  # a client's 50 Hz stream, or the offboard-loss failsafe takes over after 1 s
+            _hold_5m(v)
         v.step()
+    assert v.telemetry().mode == FlightMode.OFFBOARD
     return v
 
 
@@ -38,11 +46,12 @@ def measure(noise: bool, scenario: str, seconds: float) -> float:
     for k in range(steps):
         if k % 10 == 0:
             if scenario == "hover":
-                v.set_position_target_local_ned(POSITION_ONLY_MASK, 1, (0.0, 0.0, -5.0), (0, 0, 0), (0, 0, 0), 0.0, 0.0)
+                _hold_5m(v)
             else:
                 v.set_position_target_local_ned(VELOCITY_ONLY_MASK, 1, (0, 0, 0), (20.0, 0.0, 0.0), (0, 0, 0), 0.0, 0.0)
         v.step()
     cpu_s = time.process_time() - start
+    assert v.telemetry().mode == FlightMode.OFFBOARD
     return seconds / cpu_s
 
 
