@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from sim.autopilot.params import Parameters
 from sim.physics.airframe import (
@@ -16,7 +19,7 @@ from sim.physics.airframe import (
     allocation_pinv_flu,
 )
 from sim.physics.multirotor import Multirotor
-from sim.physics.rotation import q_to_euler
+from sim.physics.rotation import q_conj, q_conj_mul, q_mul, q_to_euler
 
 AIRFRAME = AirframeParams()
 DT_S = 0.002
@@ -255,3 +258,12 @@ def test_500_hz_integrator_tracks_a_fine_rk4_reference():
     print(f"integrator vs RK4: {max_pos_err * 100:.2f} cm, {max_att_err:.3f}°")
     assert max_pos_err < 0.001, f"position error {max_pos_err:.4f} m"
     assert max_att_err < 0.02, f"attitude error {max_att_err:.3f}°"
+
+
+_QUAT = st.tuples(*[st.floats(-2.0, 2.0)] * 4)
+
+
+@given(_QUAT, _QUAT)
+def test_conjugate_product_is_bit_identical_to_conjugating_then_multiplying(a, b):
+    """q_conj_mul is a speed-up of q_mul(q_conj(a), b); it must not change one bit of any result."""
+    assert struct.pack("4d", *q_conj_mul(a, b)) == struct.pack("4d", *q_mul(q_conj(a), b))

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sim.physics.rotation import Quat, Vec3, q_conj, q_dcm_z, q_from_two_vectors, q_mul
+from sim.physics.rotation import Quat, Vec3, q_conj, q_conj_mul, q_dcm_z, q_from_two_vectors, q_mul
 
 
 @dataclass
@@ -60,7 +60,7 @@ class AttitudeControl:
         else:
             qd_red = q_mul(qd_red, q)
         # Mix the full and the reduced desired attitude by the yaw weight.
-        q_mix = q_mul(q_conj(qd_red), qd)
+        q_mix = q_conj_mul(qd_red, qd)
         if q_mix[0] < 0.0:
             q_mix = (-q_mix[0], -q_mix[1], -q_mix[2], -q_mix[3])
         # Clamps written out as the builtins compare (max(a, b) = b if b > a else a; min likewise),
@@ -73,7 +73,7 @@ class AttitudeControl:
         mz = mz if mz < 1.0 else 1.0
         yaw_w = self._yaw_w
         qd = q_mul(qd_red, (math.cos(yaw_w * math.acos(mw)), 0.0, 0.0, math.sin(yaw_w * math.asin(mz))))
-        qe = q_mul(q_conj(q), qd)
+        qe = q_conj_mul(q, qd)
         sign = 2.0 if qe[0] >= 0.0 else -2.0
         gp, gq, gr = self._gain
         rx = sign * qe[1] * gp

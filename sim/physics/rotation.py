@@ -24,6 +24,22 @@ def q_mul(a: Quat, b: Quat) -> Quat:
     )
 
 
+def q_conj_mul(a: Quat, b: Quat) -> Quat:
+    """a* ⊗ b (the rotation from a to b) in one step, bit-identical to ``q_mul(q_conj(a), b)``.
+
+    Each term of the product with the negated vector part is written with the opposite sign,
+    which IEEE arithmetic does exactly (x - (-y) == x + y), so nothing rounds differently.
+    """
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (
+        aw * bw + ax * bx + ay * by + az * bz,
+        aw * bx - ax * bw - ay * bz + az * by,
+        aw * by + ax * bz - ay * bw - az * bx,
+        aw * bz - ax * by + ay * bx - az * bw,
+    )
+
+
 def q_conj(q: Quat) -> Quat:
     """Conjugate (the inverse of a unit quaternion)."""
     return (q[0], -q[1], -q[2], -q[3])
