@@ -500,9 +500,8 @@ class Autopilot:
         """Produce the attitude (or rate) setpoint of the current mode; runs the position controller."""
         self._rate_sp_direct = None
         mode = self.nav_mode
-        yaw = q_yaw(self._est_q)
         if not self.armed:
-            self._set_idle(yaw)
+            self._set_idle(q_yaw(self._est_q))
             return
         if mode == FlightMode.OFFBOARD:
             sp = self.offboard
@@ -517,7 +516,7 @@ class Autopilot:
                 self._fly_trajectory(sp.position_ned_m, sp.velocity_ned_mps, sp.acceleration_ned_mps2,
                                      sp.yaw_rad, sp.yaw_rate_radps, dt_s)
                 return
-            self._set_idle(yaw)
+            self._set_idle(q_yaw(self._est_q))
             return
         if mode in (FlightMode.STABILIZED, FlightMode.MANUAL):
             self.attitude_sp_q = q_from_euler(0.0, 0.0, self._hold_yaw)
