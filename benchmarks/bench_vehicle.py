@@ -48,7 +48,8 @@ def measure(noise: bool, scenario: str, seconds: float) -> float:
             if scenario == "hover":
                 _hold_5m(v)
             else:
-                v.set_position_target_local_ned(VELOCITY_ONLY_MASK, 1, (0, 0, 0), (20.0, 0.0, 0.0), (0, 0, 0), 0.0, 0.0)
+                v.set_position_target_local_ned(VELOCITY_ONLY_MASK, 1, (0, 0, 0), (20.0, 0.0, 0.0), (0, 0, 0),
+                                                0.0, 0.0)
         v.step()
     cpu_s = time.process_time() - start
     assert v.telemetry().mode == FlightMode.OFFBOARD

@@ -74,7 +74,7 @@ class Allocator:
             f = c + y * tz
             sp[i] = c
             full[i] = f
-            i += 1
+            i += 1  # noqa: SIM113 - cheaper than enumerate's tuple per rotor
             if not (0.0 <= c <= 1.0 and 0.0 <= f <= 1.0):
                 in_range = False
         # Fast path: nothing saturated (the common case) needs no desaturation and misses no torque.

@@ -9,7 +9,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sim.physics.rotation import Quat, Vec3, q_conj, q_conj_mul, q_dcm_z, q_from_two_vectors, q_mul
+from sim.physics.rotation import (
+    Quat,
+    Vec3,
+    q_conj,
+    q_conj_mul,
+    q_dcm_z,
+    q_from_two_vectors,
+    q_mul,
+)
+
+# ruff: noqa: FURB136 - clamps are conditional expressions on purpose (see AttitudeControl.update)
 
 
 @dataclass
@@ -64,7 +74,7 @@ class AttitudeControl:
         if q_mix[0] < 0.0:
             q_mix = (-q_mix[0], -q_mix[1], -q_mix[2], -q_mix[3])
         # Clamps written out as the builtins compare (max(a, b) = b if b > a else a; min likewise),
-        # so NaN goes the same way; no builtin calls in the 250 Hz loop.
+        # so NaN goes the same way; no builtin calls in the 250 Hz loop (hence the FURB136 waiver).
         mw = q_mix[0]
         mw = mw if mw > -1.0 else -1.0
         mw = mw if mw < 1.0 else 1.0

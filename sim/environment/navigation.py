@@ -5,10 +5,11 @@ the physics rate and corrected by delayed GPS fixes the way PX4's LPE does
 (``src/modules/local_position_estimator/sensors/gps.cpp``: the innovation is taken against the
 estimate of the moment the fix was sampled, and the correction applied to the current estimate).
 LPE keeps a history buffer for that; with one fix in flight at a time, the estimate of the sample
-step is all of it that is ever read, so it travels with the fix. The gains are the filter's steady state, solved once at start. The
-accelerometer is modelled in NED (truth + white noise): the attitude estimate is good enough that
-the rotation error is negligible next to the noise. Attitude and rates: truth plus small white
-noise. With ``noise=False`` the estimate is the truth, without lag.
+step is all of it that is ever read, so it travels with the fix. The gains are the filter's
+steady state, solved once at start. The accelerometer is modelled in NED (truth + white noise):
+the attitude estimate is good enough that the rotation error is negligible next to the noise.
+Attitude and rates: truth plus small white noise. With ``noise=False`` the estimate is the
+truth, without lag.
 """
 
 from __future__ import annotations
