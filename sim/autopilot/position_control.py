@@ -17,6 +17,8 @@ from sim.physics.rotation import Quat, Vec3, q_from_dcm_columns
 
 NAN = float("nan")
 
+# ruff: noqa: FURB136, PLR1730 - clamps are conditionals on purpose (see PositionControl.update)
+
 
 @dataclass
 class PositionGains:
@@ -92,16 +94,22 @@ class PositionControl:
                 vel_from_pos[i] = e
                 vel_sp[i] = e if math.isnan(vel_sp[i]) else vel_sp[i] + e
         # Horizontal limit prioritising the position-correcting part over the feed-forward.
-        ff = [0.0 if math.isnan(vel_sp[i]) else vel_sp[i] - vel_from_pos[i] for i in range(2)]
         if not (math.isnan(vel_sp[0]) and math.isnan(vel_sp[1])):
+            ff = [0.0 if math.isnan(vel_sp[i]) else vel_sp[i] - vel_from_pos[i] for i in range(2)]
             vx, vy = _constrain_xy(vel_from_pos[0], vel_from_pos[1], ff[0], ff[1], g.vel_max_xy_mps)
             vel_sp[0] = NAN if math.isnan(vel_sp[0]) else vx
             vel_sp[1] = NAN if math.isnan(vel_sp[1]) else vy
-        if not math.isnan(vel_sp[2]):
-            vel_sp[2] = min(g.vel_max_down_mps, max(-g.vel_max_up_mps, vel_sp[2]))
+        # The clamps below are written out as min/max compare (max(a, b) = b if b > a else a), so
+        # they give the same bits without the builtin calls.
+        vz = vel_sp[2]
+        if not math.isnan(vz):
+            vz = vz if vz > -g.vel_max_up_mps else -g.vel_max_up_mps
+            vel_sp[2] = vz if vz < g.vel_max_down_mps else g.vel_max_down_mps
         # _velocityControl
         vel_int = self._vel_int
-        vel_int[2] = min(GRAVITY_MPS2, max(-GRAVITY_MPS2, vel_int[2]))
+        iz = vel_int[2]
+        iz = iz if iz > -GRAVITY_MPS2 else -GRAVITY_MPS2
+        vel_int[2] = iz if iz < GRAVITY_MPS2 else GRAVITY_MPS2
         acc_sp = list(self._acc_sp_in)
         vel_err = [0.0, 0.0, 0.0]
         for i in range(3):
@@ -118,8 +126,12 @@ class PositionControl:
         # Vertical priority with a horizontal margin.
         thr_xy_norm = math.hypot(thr[0], thr[1])
         thr_max2 = g.thrust_max * g.thrust_max
-        allocated_xy = min(thr_xy_norm, g.thrust_xy_margin)
-        thr[2] = max(thr[2], -math.sqrt(max(0.0, thr_max2 - allocated_xy * allocated_xy)))
+        margin = g.thrust_xy_margin
+        allocated_xy = margin if margin < thr_xy_norm else thr_xy_norm
+        spare2 = thr_max2 - allocated_xy * allocated_xy
+        thr_z_min = -math.sqrt(spare2 if spare2 > 0.0 else 0.0)
+        if thr_z_min > thr[2]:
+            thr[2] = thr_z_min
         thr_max_xy2 = thr_max2 - thr[2] * thr[2]
         thr_max_xy = math.sqrt(thr_max_xy2) if thr_max_xy2 > 0.0 else 0.0
         if thr_xy_norm > thr_max_xy:
