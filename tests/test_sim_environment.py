@@ -112,3 +112,22 @@ def test_estimate_is_valid_after_five_fixes_and_compensates_the_gps_delay():
 def test_gps_delay_must_be_shorter_than_its_period():
     with pytest.raises(ValueError):
         NavigationEstimator(SensorParams(gps_rate_hz=10.0, gps_delay_s=0.15), seed=1, step_dt_s=DT_S, noise=True)
+
+
+def test_turbulence_stays_bounded_when_the_airspeed_jumps():
+    """Dash (20 m/s) then hover (V clamped to 1 m/s), over and over: the Dryden filters' time constant
+    L/V jumps twentyfold each time. The wind must keep its σ and never spike (it once reached
+    ~200 m/s, when the filter state scaled for the old time constant met the new one)."""
+    wind = WindModel(WindParams(5.0, 270.0, "light"), seed=17)
+    v_samples, w_samples, largest = [], [], 0.0
+    for k in range(50 * 600):
+        t_s = k / 50.0
+        airspeed = 20.0 if t_s % 20.0 < 10.0 else 0.5
+        north, east, down = wind.update(t_s, 0.02, 2.5, airspeed)
+        largest = max(largest, float(np.hypot(np.hypot(north, east), down)))
+        v_samples.append(wind.turbulence_uvw_mps[1])
+        w_samples.append(wind.turbulence_uvw_mps[2])
+    _, _, sigma_uv, sigma_w = dryden_scales(2.5, wind._w20_mps)
+    assert largest < 5.0 + 6.0 * sigma_uv
+    assert np.std(v_samples) == pytest.approx(sigma_uv, rel=0.15)
+    assert np.std(w_samples) == pytest.approx(sigma_w, rel=0.15)

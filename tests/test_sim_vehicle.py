@@ -228,9 +228,11 @@ def test_a_scripted_flight_reproduces_its_recorded_digest():
     """Pins the core's results bit for bit (the digests were recorded before any speed-up work).
 
     A change here is a change of results: only an intended change of the model may update them.
+    (Updated once: the Dryden v/w filters now step in normalised time, which fixed wind spikes of
+    ~200 m/s after a change of airspeed; the clean flight, without turbulence, kept its digest.)
     """
     noisy = VehicleConfig(seed=3, wind_speed_mps=5.0, wind_from_deg=30.0, turbulence="moderate", gust_start_s=8.0,
                           gust_duration_s=2.0, gust_speed_mps=3.0)
-    assert _golden_flight(noisy) == "9845a16b285142be8954c1335a496e2a1f0c1fc8257a5fc25069ea480f891dfc"
+    assert _golden_flight(noisy) == "5f62b14a56d78b725215cd916fc9d38ebfcd8333d20568d67c15798b6d6db1aa"
     clean = VehicleConfig(noise=False, wind_speed_mps=3.0)
     assert _golden_flight(clean) == "44c3303cd83657db24f77fb4067e87e6a1d33817b9fc052aae8a232b450f418c"

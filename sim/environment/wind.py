@@ -73,8 +73,8 @@ class WindModel:
             l_uv, l_w, s_uv, s_w = dryden_scales(altitude_m, self._w20_mps)
             speed = max(1.0, airspeed_mps)
             self._u = _first_order(self._u, l_uv / speed, s_uv, dt_s, self._noise[0].next())
-            v = _second_order(self._v_state, l_uv / speed, s_uv, dt_s, self._noise[1].next())
-            w = _second_order(self._w_state, l_w / speed, s_w, dt_s, self._noise[2].next())
+            v = _second_order(self._v_state, s_uv, dt_s * speed / l_uv, self._noise[1].next())
+            w = _second_order(self._w_state, s_w, dt_s * speed / l_w, self._noise[2].next())
             self.turbulence_uvw_mps = (self._u, v, w)
         u, v, w = self.turbulence_uvw_mps
         along = u
@@ -86,35 +86,39 @@ class WindModel:
         return self.wind_ned_mps
 
 
+_SQRT3 = math.sqrt(3.0)
+
+
 def _first_order(x: float, tau_s: float, sigma: float, dt_s: float, n: float) -> float:
     """H_u (first order, time constant T = L/V) as its exact AR(1) equivalent with variance σ²."""
     a = math.exp(-dt_s / tau_s)
     return a * x + sigma * math.sqrt(1.0 - a * a) * n
 
 
-def _second_order(state: list[float], tau_s: float, sigma: float, dt_s: float, n: float) -> float:
-    """H_v = σ√(L/(πV))·(1 + √3·T s)/(1 + T s)² (T = L/V) under PSD-π noise; returns the output.
+def _second_order(state: list[float], sigma: float, dtau: float, n: float) -> float:
+    """H_v = σ√(L/(πV))·(1 + √3·T s)/(1 + T s)² (T = L/V), stepped in normalised time τ = t/T.
 
-    Equivalently σ√T·G(s), G = (1 + √3·T s)/(1 + T s)², under unit-PSD noise: G's output variance
-    is 1/T, so the output's is σ². State (x1, x2): x1' = x2, x2' = (u - x1 - 2T·x2)/T², output
-    ∝ x1 + √3·T·x2. The noise sample n ~ N(0, 1) is held over the step as u = n/√dt (unit PSD).
+    Frozen turbulence is a field in space that the vehicle flies through: τ is the distance flown
+    through it in units of L, so with T = 1 the filter is G(s) = (1 + √3 s)/(1 + s)² under unit-PSD
+    noise, whose output has unit variance, and the wind is σ times it. Stepping by dτ = dt/T keeps
+    the state's distribution independent of V: a filter in real time with T in its coefficients
+    carries a state scaled for the old T into the new one, and the wind blew up to ~200 m/s when a
+    20 m/s dash ended in a hover. State (x1, x2): x1' = x2, x2' = u - x1 - 2·x2, output x1 + √3·x2;
+    the noise sample n ~ N(0, 1) is held over the step as u = n/√dτ.
     """
     x1, x2 = state
-    lam = -1.0 / tau_s
-    e = math.exp(lam * dt_s)
-    # Φ = e^{λdt}(I + N·dt) with N = A - λI = [[1/T, 1], [-1/T², -1/T]].
-    n11, n12, n21, n22 = 1.0 / tau_s, 1.0, -1.0 / tau_s**2, -1.0 / tau_s
-    f11 = e * (1.0 + n11 * dt_s)
-    f12 = e * n12 * dt_s
-    f21 = e * n21 * dt_s
-    f22 = e * (1.0 + n22 * dt_s)
-    # Γ = ∫₀^dt e^{λs}(I + N s) ds · B with B = (0, 1/T²).
-    i0 = (e - 1.0) / lam
-    i1 = (e * (lam * dt_s - 1.0) + 1.0) / (lam * lam)
-    b2 = 1.0 / tau_s**2
-    g1 = n12 * i1 * b2
-    g2 = (i0 + n22 * i1) * b2
-    u = n / math.sqrt(dt_s)  # unit-PSD white noise held over the step
+    e = math.exp(-dtau)
+    # Φ = e^{-dτ}(I + N·dτ) with N = A + I = [[1, 1], [-1, -1]].
+    f11 = e * (1.0 + dtau)
+    f12 = e * dtau
+    f21 = -e * dtau
+    f22 = e * (1.0 - dtau)
+    # Γ = ∫₀^dτ e^{-s}(I + N s) ds · B with B = (0, 1).
+    i0 = 1.0 - e
+    i1 = 1.0 - e * (1.0 + dtau)
+    g1 = i1
+    g2 = i0 - i1
+    u = n / math.sqrt(dtau)
     x1, x2 = f11 * x1 + f12 * x2 + g1 * u, f21 * x1 + f22 * x2 + g2 * u
     state[0], state[1] = x1, x2
-    return sigma * math.sqrt(tau_s) * (x1 + math.sqrt(3.0) * tau_s * x2)
+    return sigma * (x1 + _SQRT3 * x2)
