@@ -183,7 +183,7 @@ def _fly_to_touchdown(link: Link, runner: MissionRunner) -> None:
     while not state.touched_down:
         link.pump(0.05)
         link.check_heartbeat()
-        if not link.status.armed and state.started:
+        if not link.status.armed and state.started and not runner.on_the_ground():
             raise FlightAborted(f"the vehicle disarmed in flight at t = {state.t_s:.1f} s (mode {link.status.mode})")
         if link.status.mode != "OFFBOARD":
             raise FlightAborted(f"the vehicle left OFFBOARD for {link.status.mode} at t = {state.t_s:.1f} s")

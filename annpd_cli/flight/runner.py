@@ -258,7 +258,7 @@ class MissionRunner:
                 self._ground_contact_t_s = t_s
                 tokens.append("ground_contact")
         self._watch_failure_texts(tokens)
-        if landing and not state.touched_down and self.link.status.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND:
+        if landing and not state.touched_down and self.on_the_ground():
             state.touched_down = True
             tokens.append("touchdown")
         if self.geofence is not None and not state.geofence_breached and not self.geofence.contains(estimate.position_ned_m):
@@ -266,6 +266,16 @@ class MissionRunner:
             tokens.append("geofence")
         if t_s > plan.duration_s + self.overrun_s:
             state.overran = True
+
+    def on_the_ground(self) -> bool:
+        """In the land phase with the vehicle down: its land detector says ON_GROUND, or it has
+        disarmed itself (PX4's auto-disarm) after our ground contact."""
+        plan, state = self.plan, self.state
+        if plan is None or not state.started or state.t_s < plan.phases[-1].t_start_s:
+            return False
+        link = self.link
+        return (link.status.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
+                or (state.ground_contact and not link.status.armed))
 
     def _watch_failure_texts(self, tokens: list[str]) -> None:
         texts = self.link.status.status_texts
