@@ -26,6 +26,7 @@ from annpd_cli.control.ann import HIDDEN_LAYERS, SlidingModeANN
 from annpd_cli.control.attitude import MAPPINGS, AccelerationToAttitude
 from annpd_cli.control.gains import AnnParams, AttitudeParams, ControllerGains
 from annpd_cli.control.pid import INTEGRATORS, PidAxis
+from annpd_cli.mission.errors import FileFieldError
 from annpd_cli.mission.locate import locate_lines
 
 # Fields whose value is one of a fixed set of names.
@@ -35,7 +36,7 @@ _CHECK_HOVER_THRUST = 0.5
 _TOML_POSITION = re.compile(r"\s*\(at line (\d+), column \d+\)$")
 
 
-class GainsError(Exception):
+class GainsError(FileFieldError):
     """A gains file that cannot be used as written.
 
     Attributes: ``path``, ``line`` (1-based, or None when the error has no place in the file),
@@ -43,14 +44,6 @@ class GainsError(Exception):
     ``str(e)`` is ``"{path}:{line}: {field}: {message}"``, or ``"{path}: {field}: {message}"``
     without a line, as ``MissionError`` (so that a CLI prints one line an editor can jump to).
     """
-
-    def __init__(self, path: str, line: int | None, field: str, message: str) -> None:
-        self.path = path
-        self.line = line
-        self.field = field
-        self.message = message
-        where = path if line is None else f"{path}:{line}"
-        super().__init__(f"{where}: {field}: {message}")
 
 
 def load_gains(path: str | Path) -> ControllerGains:

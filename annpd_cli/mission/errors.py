@@ -6,14 +6,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 
-class MissionError(Exception):
-    """A mission (or one of its trajectory CSVs) that cannot be flown as written.
+class FileFieldError(Exception):
+    """An input file that cannot be used as written, pointing at the place to fix.
 
-    Attributes: ``path`` (the file at fault, as given or resolved from the mission's folder),
-    ``line`` (1-based, or None when the error has no place in the file, e.g. a missing file),
-    ``field`` (dotted, 1-based indices: ``phase[2].speed_mps``; for CSV rows the column name or
-    ``row``), ``message`` (one sentence, no trailing period).
-
+    Attributes: ``path``, ``line`` (1-based, or None when the error has no place in the file),
+    ``field`` (dotted, 1-based indices), ``message`` (one sentence, no trailing period).
     ``str(e)`` is ``"{path}:{line}: {field}: {message}"``, or ``"{path}: {field}: {message}"``
     without a line, so that a CLI can print it as one line and editors can jump to it.
     """
@@ -25,6 +22,19 @@ class MissionError(Exception):
         self.message = message
         where = path if line is None else f"{path}:{line}"
         super().__init__(f"{where}: {field}: {message}")
+
+
+class MissionError(FileFieldError):
+    """A mission (or one of its trajectory CSVs) that cannot be flown as written.
+
+    Attributes: ``path`` (the file at fault, as given or resolved from the mission's folder),
+    ``line`` (1-based, or None when the error has no place in the file, e.g. a missing file),
+    ``field`` (dotted, 1-based indices: ``phase[2].speed_mps``; for CSV rows the column name or
+    ``row``), ``message`` (one sentence, no trailing period).
+
+    ``str(e)`` is ``"{path}:{line}: {field}: {message}"``, or ``"{path}: {field}: {message}"``
+    without a line, so that a CLI can print it as one line and editors can jump to it.
+    """
 
 
 @dataclass(frozen=True)
