@@ -39,6 +39,7 @@ def test_hover_survives_a_motor_cut_from_another_terminal(tmp_path):
             cut = annpd("fail", "motor", "3", "--connect", f"udpin://127.0.0.1:{vehicle.gcs_port}", netns=False, timeout_s=30)
             assert cut.returncode == 0, cut.stderr
             assert "ACCEPTED" in cut.stdout
+            assert "CA_FAILURE_MODE" not in cut.stderr  # the built-in vehicle names itself: no PX4 warning
             stdout, stderr = flight.communicate(timeout=90)
         finally:
             if flight.poll() is None:

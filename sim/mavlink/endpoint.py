@@ -41,6 +41,7 @@ MOTOR_COUNT = 6
 # Motor outputs as PX4 gz SITL's ESC outputs (SIM_GZ_EC_DIS = 0, SIM_GZ_EC_MAX = 1000): command
 # 0..1 → 0..1000 in SERVO_OUTPUT_RAW and ACTUATOR_OUTPUT_STATUS; a stopped or disarmed rotor reads 0.
 MOTOR_OUTPUT_FULL_SCALE = 1000.0
+BUILTIN_CUSTOM_VERSION = b"annpdsim"  # AUTOPILOT_VERSION.flight_custom_version (8 bytes)
 STATUSTEXT_RATE_HZ = 20.0           # PX4's STATUSTEXT stream rate (mavlink_main.cpp)
 DATALINK_LOSS_TIMEOUT_S = 10.0      # PX4 COM_DL_LOSS_T default: GCS heartbeat gap that is a loss
 SEVERITY_INFO = 6                   # MAV_SEVERITY_INFO: Commander reports the loss with mavlink_log_info
@@ -371,9 +372,11 @@ class Endpoint:
             0, mavlink.MAV_BATTERY_CHARGE_STATE_OK)
 
     def _autopilot_version(self, mav: mavlink.MAVLink, t: Telemetry) -> mavlink.MAVLink_message:
+        # flight_custom_version holds PX4's git hash; ours names the build, so that a client can tell
+        # the built-in vehicle (which stops a failed motor without CA_FAILURE_MODE) from a real PX4.
         return mav.autopilot_version_encode(
             px4.PX4_CAPABILITIES, px4.PX4_FLIGHT_SW_VERSION, px4.PX4_FLIGHT_SW_VERSION, 0, 0,
-            [0] * 8, [0] * 8, [0] * 8, 0, 0, self._sysid)
+            list(BUILTIN_CUSTOM_VERSION), [0] * 8, [0] * 8, 0, 0, self._sysid)
 
     def _home_position(self, mav: mavlink.MAVLink, t: Telemetry) -> mavlink.MAVLink_message:
         x, y, z = t.home_ned_m
