@@ -8,11 +8,10 @@ from __future__ import annotations
 
 import time
 
-from rich.console import Console, Group
+from rich.console import Console
 from rich.live import Live
 from rich.progress_bar import ProgressBar
 from rich.table import Table
-from rich.text import Text
 
 REDRAW_PERIOD_S = 0.2
 PLAIN_PERIOD_MISSION_S = 5.0
@@ -52,7 +51,8 @@ class LiveView:
             phase = plan.phases[state.phase - 1]
             table.add_row("phase", f"{state.phase}/{len(plan.phases)} {phase.type}")
             bar = ProgressBar(total=max(plan.duration_s, 1e-3), completed=min(max(state.t_s, 0.0), plan.duration_s), width=40)
-            table.add_row("mission", Group(bar, Text(f"t = {state.t_s:6.1f} s of {plan.duration_s:.1f} s")))
+            table.add_row("mission", bar)
+            table.add_row("t", f"{state.t_s:6.1f} s of {plan.duration_s:.1f} s")
         else:
             table.add_row("phase", "preflight")
         table.add_row("error", f"{state.last_error_m:6.2f} m")
