@@ -96,6 +96,8 @@ def test_ctrl_c_of_annpd_fly_lands_and_exits_130(tmp_path):
     assert len(errors) == 1 and "interrupted" in errors[0] and "Traceback" not in stderr, stderr
     (log_dir,) = (tmp_path / "logs").iterdir()
     _rows_complete(log_dir)
+    summary = json.loads((log_dir / "summary.json").read_text())  # written even though cut short
+    assert summary["completed"] is False
 
 
 # A parent that starts the vehicle and waits; the test kills it with SIGKILL.

@@ -64,7 +64,6 @@ class FlightOutcome:
 
     log_dir: Path
     summary: dict
-    interrupted: bool = False
 
 
 def fly(options: FlyOptions, say=print, confirm=None, view=None) -> FlightOutcome:
@@ -106,26 +105,45 @@ def fly(options: FlyOptions, say=print, confirm=None, view=None) -> FlightOutcom
             "position" if options.controller == "fcu" else "attitude",
             log=log, view=view, quiet_streams=builtin, wait_for_go=not builtin)
         link.sample_handler = runner.on_sample
-        status = link.wait_heartbeat(timeout_s=20.0 if builtin else 10.0)
-        if status.autopilot != mavlink.MAV_AUTOPILOT_PX4:
-            raise FlightAborted(f"the autopilot on {url} is not PX4 (MAV_AUTOPILOT {status.autopilot}); annpd flies PX4 only")
-        if not builtin:
-            _preflight_real_vehicle(link, mission, options, say, confirm)
-            runner.go()
         try:
-            link.wait_until(lambda: runner.state.started, PREFLIGHT_TIMEOUT_S, "the vehicle to arm in OFFBOARD")
-            say(f"armed in OFFBOARD: flying {mission.name} with {options.controller}")
-            _fly_to_touchdown(link, runner)
-            link.wait_until(lambda: runner.state.finished, TOUCHDOWN_DISARM_TIMEOUT_S, "the vehicle to disarm")
-        except KeyboardInterrupt:
-            _land_or_hold(link, runner, say)
-            raise FlightInterrupted(f"interrupted: the vehicle was told to {'hold' if runner.state.touched_down else 'land'}; "
-                                    f"log in {log.path}") from None
+            _fly_mission(link, runner, options, builtin, url, say, confirm)
+        except BaseException:
+            _summarise_cut_short(log)
+            raise
         finally:
             link.sample_handler = None
         summary = build_summary(log.path)
         log.finish(summary)
         return FlightOutcome(log_dir=log.path, summary=summary)
+
+
+def _fly_mission(link: Link, runner: MissionRunner, options: FlyOptions, builtin: bool, url: str, say,
+                 confirm) -> None:
+    """From the first heartbeat to the first row after disarming."""
+    mission = options.mission
+    status = link.wait_heartbeat(timeout_s=20.0 if builtin else 10.0)
+    if status.autopilot != mavlink.MAV_AUTOPILOT_PX4:
+        raise FlightAborted(f"the autopilot on {url} is not PX4 (MAV_AUTOPILOT {status.autopilot}); annpd flies PX4 only")
+    if not builtin:
+        _preflight_real_vehicle(link, mission, options, say, confirm)
+        runner.go()
+    try:
+        link.wait_until(lambda: runner.state.started, PREFLIGHT_TIMEOUT_S, "the vehicle to arm in OFFBOARD")
+        say(f"armed in OFFBOARD: flying {mission.name} with {options.controller}")
+        _fly_to_touchdown(link, runner)
+        link.wait_until(lambda: runner.state.finished, TOUCHDOWN_DISARM_TIMEOUT_S, "the vehicle to disarm")
+    except KeyboardInterrupt:
+        _land_or_hold(link, runner, say)
+        raise FlightInterrupted(f"interrupted: the vehicle was told to {'hold' if runner.state.touched_down else 'land'}; "
+                                f"log in {runner.log.path}") from None
+
+
+def _summarise_cut_short(log) -> None:
+    """A flight that ended early still gets its summary.json (``completed`` false), if the rows allow."""
+    try:
+        log.finish(build_summary(log.path))
+    except (OSError, ValueError, KeyError):
+        log.close()  # nothing to summarise yet: the rows stay, ``annpd report`` can try later
 
 
 def _log_meta(options: FlyOptions, builtin: bool) -> dict:
