@@ -13,6 +13,7 @@ the vehicle to its own failsafe. The log is written row by row throughout.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import tempfile
 from contextlib import ExitStack
@@ -161,6 +162,8 @@ def _log_meta(options: FlyOptions, builtin: bool) -> dict:
                          for e in plan.events],
         "phases": [{"type": p.type, "t_start_s": p.t_start_s, "t_end_s": p.t_end_s} for p in plan.phases],
         "duration_s": plan.duration_s,
+        # Every gain the flight used, defaults included, so a log says how it was flown.
+        "controller_gains": dataclasses.asdict(options.gains or ControllerGains()),
         "command_line": options.command_line,
     }
 
