@@ -79,6 +79,12 @@ def fly(options: FlyOptions, say=print, confirm=None, view=None) -> FlightOutcom
     seed = options.seed if options.seed is not None else mission.vehicle.seed
     builtin = options.connect is None
     with ExitStack() as stack:
+        if not builtin:
+            # A real vehicle first: a wrong URL or a silent port makes no log folder.
+            url = options.connect
+            link = Link(url, signing_key=options.signing_key, require_signing=options.require_signing)
+            stack.callback(link.close)
+            link.wait_heartbeat(timeout_s=10.0)
         log = FlightLog.create(options.log_dir, mission.name, options.controller, seed,
                                meta=_log_meta(options, builtin))
         stack.callback(log.close)
@@ -92,12 +98,9 @@ def fly(options: FlyOptions, say=print, confirm=None, view=None) -> FlightOutcom
                 f"ground-station port {endpoints.gcs_port} (annpd fail motor N --connect udpin://0.0.0.0:{endpoints.gcs_port})")
             url = str(link.url)
         else:
-            url = options.connect
+            link.set_packet_hook(log.tlog.write)
             if mission.vehicle != VehicleConfig():
                 say(f"{options.mission_path}: [vehicle] settings apply to the built-in vehicle only; ignored on {url}")
-            link = Link(url, packet_hook=log.tlog.write, signing_key=options.signing_key,
-                        require_signing=options.require_signing)
-            stack.callback(link.close)
         # Answer every state sample from the very first one: a lockstepping vehicle then advances
         # only with us, from t = 0; the runner's checklist does the rest at sample-chosen instants.
         runner = MissionRunner(

@@ -155,9 +155,8 @@ class Link:
         self.messages: dict[str, object] = {}
         self.sample_handler: Callable[[object], None] | None = None
         self.bad_packets = 0
-        self._packet_hook = packet_hook
-        if packet_hook is not None:
-            self.mav.set_send_callback(lambda msg: packet_hook(msg.get_msgbuf()))
+        self._packet_hook: Callable[[bytes], None] | None = None
+        self.set_packet_hook(packet_hook)
         self._last_sample_ms: int | None = None
         self._commands: list[PendingCommand] = []
         self._outbox: list[PendingCommand] = []
@@ -165,6 +164,14 @@ class Link:
         self._next_heartbeat_wall_s = 0.0
         self._poll = select.poll()
         self._poll.register(self.transport.fileno(), select.POLLIN)
+
+    def set_packet_hook(self, hook: Callable[[bytes], None] | None) -> None:
+        """Call ``hook(packet_bytes)`` for every packet sent or received from now on (None: stop)."""
+        self._packet_hook = hook
+        if hook is None:
+            self.mav.send_callback = None
+        else:
+            self.mav.set_send_callback(lambda msg: hook(msg.get_msgbuf()))
 
     # ------------------------------------------------------------------ receive
     def pump(self, timeout_s: float = 0.0) -> int:
