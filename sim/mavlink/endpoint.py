@@ -29,6 +29,7 @@ from sim.clock import Clock, Pacing  # noqa: E402
 from sim.mavlink import px4  # noqa: E402
 from sim.mavlink import streams as ids  # noqa: E402
 from sim.mavlink.counters import EndpointCounters  # noqa: E402
+from sim.mavlink.framing import pack_unsigned  # noqa: E402
 from sim.mavlink.signing import enable_signing, timestamp_from_unix  # noqa: E402
 from sim.mavlink.streams import StreamSchedule  # noqa: E402
 
@@ -106,7 +107,7 @@ class Link:
     def send(self, msg: mavlink.MAVLink_message) -> None:
         """Pack ``msg`` once with this link's sequence number and queue it for :meth:`flush`."""
         mav = self.mav
-        buf = msg.pack(mav)
+        buf = msg.pack(mav) if mav.signing.sign_outgoing else pack_unsigned(msg, mav)
         mav.seq = (mav.seq + 1) & 0xFF
         if self._queued_bytes + len(buf) > MAX_DATAGRAM_BYTES:
             self.flush()
