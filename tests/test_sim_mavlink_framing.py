@@ -36,8 +36,8 @@ def test_local_position_ned_frame_is_pymavlinks(seq: int, sysid: int, time_ms: i
 
 
 def test_every_message_kind_the_endpoint_sends_is_pymavlinks() -> None:
-    # Streams, replies and ACKs, with all-zero payloads (the one-byte minimum) and array fields
-    # (which take pymavlink's packer).
+    # Streams, replies and ACKs, with all-zero payloads (the one-byte minimum), numeric array
+    # fields (flattened) and char arrays (pymavlink's packer).
     mav = _mav(200, 7)
     messages = [
         mav.heartbeat_encode(2, 12, 129, 6 << 16, 4),
@@ -45,6 +45,10 @@ def test_every_message_kind_the_endpoint_sends_is_pymavlinks() -> None:
         mav.sys_status_encode(1, 2, 3, 0, 12600, 1000, 90, 0, 0, 0, 0, 0, 0),
         mav.attitude_encode(123, 0.1, -0.2, 3.1, 0.0, 0.0, -0.5),
         mav.attitude_quaternion_encode(0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        mav.attitude_quaternion_encode(9, 0.5, 0.5, 0.5, 0.5, 0.1, 0.2, 0.3, [0.0, 0.0, 1.0, 0.0]),
+        mav.battery_status_encode(0, 0, 1, 0x7FFF, [16000] + [0xFFFF] * 9, 1000, -1, -1, 90, 0, 1),
+        mav.actuator_output_status_encode(77, 6, [500.0] * 6 + [0.0] * 26),
+        mav.actuator_output_status_encode(0, 0, [0.0] * 32),
         mav.global_position_int_encode(5, 473977418, 85455938, 488000, 0, -1, 2, 3, 35999),
         mav.servo_output_raw_encode(2**32 - 1, 0, 1000, 0, 500, 0, 0, 0, 0, 0),
         mav.extended_sys_state_encode(0, 2),

@@ -5,31 +5,56 @@ intermediate buffers for every frame; the vehicle packs a few thousand frames pe
 :func:`pack_unsigned` produces the same bytes (the same MAVLink 2 frame as ``msg.pack(mav)`` of an
 unsigned ``mav``: payload with its trailing zero bytes dropped, header, CRC-16/MCRF4XX over header
 and payload plus the message's CRC extra) in one struct call, one join and one CRC call. Messages
-with array fields keep pymavlink's packer (their fields need flattening), as do signed links.
+with char array fields keep pymavlink's packer (it packs them from a private raw field), as do
+signed links.
 """
 
 from __future__ import annotations
 
 import operator
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 from pymavlink.dialects.v20 import common as mavlink
 
 _HEADER = struct.Struct("<BBBBBBBHB")   # magic, len, incompat, compat, seq, sysid, compid, msgid lo16, hi8
 _CRC = struct.Struct("<H")
 _crc16 = mavlink.x25crc                 # CRC-16/MCRF4XX (fastcrc when pymavlink has it)
-#: Per message class: its fields in wire order as a getter, or None when it has array fields.
-_wire_getters: dict[type, Callable[[mavlink.MAVLink_message], tuple] | None] = {}
+WireFields = Callable[[mavlink.MAVLink_message], Sequence[object]]
+#: Per message class: its payload values in wire order (arrays flattened), or None where
+#: pymavlink's own packer is kept.
+_wire_getters: dict[type, WireFields | None] = {}
 
 
-def _wire_getter(cls: type) -> Callable[[mavlink.MAVLink_message], tuple] | None:
+def _flattening_getter(names: Sequence[str], array_lengths: Sequence[int]) -> WireFields:
+    """Wire-order values of a message with numeric array fields: each array's first
+    ``array_length`` elements in place of the array, as pymavlink's generated ``pack`` indexes them."""
+    get = operator.attrgetter(*names)
+    shape = tuple(array_lengths)
+
+    def values(msg: mavlink.MAVLink_message) -> list[object]:
+        out: list[object] = []
+        for value, length in zip(get(msg), shape):
+            if length:
+                out.extend(value[:length])
+            else:
+                out.append(value)
+        return out
+
+    return values
+
+
+def _wire_getter(cls: type) -> WireFields | None:
     getter = _wire_getters.get(cls, _wire_getters)
     if getter is _wire_getters:
-        if any(cls.array_lengths) or len(cls.ordered_fieldnames) < 2:
-            getter = None   # arrays need flattening; attrgetter of one name returns no tuple
+        names = cls.ordered_fieldnames
+        if "s" in cls.unpacker.format or len(names) < 2:
+            # Char arrays are packed from a private raw field; attrgetter of one name returns no tuple.
+            getter = None
+        elif any(cls.array_lengths):
+            getter = _flattening_getter(names, cls.array_lengths)
         else:
-            getter = operator.attrgetter(*cls.ordered_fieldnames)
+            getter = operator.attrgetter(*names)
         _wire_getters[cls] = getter
     return getter
 
