@@ -27,6 +27,7 @@ def _one_line_error(done, status: int, *words: str) -> None:
     (["fail", "motor", "7"], 2, ["motor 7", "1-6"]),
     (["fail", "motor", "x"], 2, ["motor"]),
     (["fail", "motor", "1", "--connect", "serial://nodev"], 2, ["--connect"]),
+    (["fly", "missions/hover.toml", "--connect", "serial:///dev/ttyNOPE:57600"], 3, ["/dev/ttyNOPE"]),
     (["fly"], 2, ["mission_file"]),
     (["fly", "missions/paper.toml", "--no-such-option"], 2, ["--no-such-option"]),
     (["compare", "missions/paper.toml", "--seeds", "9-1"], 2, ["--seeds"]),

@@ -148,7 +148,7 @@ class SerialTransport:
         try:
             import serial  # pyserial: imported here so that network links do not need it
         except ImportError:
-            raise TransportError("serial links need pyserial: pip install pyserial") from None
+            raise TransportError("serial links need pyserial, an annpd dependency: reinstall annpd") from None
         try:
             self._port = serial.Serial(device, baud, timeout=0, write_timeout=0.1)
         except (serial.SerialException, OSError) as exc:
