@@ -60,7 +60,6 @@ class RunnerState:
     """What the flight task watches (all times are mission time, seconds)."""
 
     samples: int = 0
-    armed_in_offboard: bool = False
     started: bool = False
     t_s: float = -math.inf
     phase: int = 0
@@ -143,7 +142,6 @@ class MissionRunner:
         yield from self._command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, what="arm")
         while not (link.status.armed and link.status.mode == "OFFBOARD"):
             yield
-        self.state.armed_in_offboard = True
         self._begin(self._estimate)  # mission t = 0 is this sample
         while not self.state.touched_down:
             yield
