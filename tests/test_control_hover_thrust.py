@@ -72,8 +72,8 @@ def test_the_estimate_finds_the_true_hover_thrust_from_a_wrong_advertised_one(ad
     trace = fly(estimator, 15.0)
     assert estimator.hover_thrust == pytest.approx(TRUE_HOVER, abs=0.003)
     assert estimator.variance < 1e-4 < HoverThrustParams().initial_sd ** 2
-    # Converged within a few seconds of being 1 m up.
-    airborne_s = next(t for t, z, _ in trace if z > 1.0)
+    # Converged within a few seconds of being in air.
+    airborne_s = next(t for t, z, _ in trace if z > HoverThrustParams().in_air_height_m)
     converged_s = next(t for t, _, est in trace if abs(est - TRUE_HOVER) < 0.01)
     assert converged_s - airborne_s < 3.0
 
@@ -84,9 +84,11 @@ def test_the_vertical_projection_uses_the_measured_attitude():
     assert estimator.hover_thrust == pytest.approx(TRUE_HOVER, abs=0.003)
 
 
-def test_nothing_is_learnt_on_the_ground_or_below_one_metre():
+def test_nothing_is_learnt_on_the_ground_or_below_the_in_air_height():
+    assert HoverThrustParams().in_air_height_m == pytest.approx(0.3)
     estimator = HoverThrustEstimator(0.2)
-    fly(estimator, 5.0, target_height_m=0.8)
+    trace = fly(estimator, 5.0, target_height_m=0.5)  # settles 0.3 m low: 0.2·(1 + 8·0.3/g) ≈ 0.25
+    assert 0.2 < max(z for _, z, _ in trace) < 0.3  # it flew, only not high enough
     assert estimator.hover_thrust == 0.2 and estimator.variance == pytest.approx(0.01)
 
 

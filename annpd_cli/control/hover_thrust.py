@@ -22,6 +22,17 @@ starting at 5) and scaled up by the speed above ``vz_threshold_mps`` / ``vxy_thr
 (drag and prop wash). The state stays within the advertised value ± ``thrust_range`` (and
 0.1..0.9). It runs only in air: once the vehicle has been ``in_air_height_m`` above where it
 stood at the first update after :meth:`HoverThrustEstimator.reset`. Pure and deterministic.
+
+Why 0.3 m and not PX4's 1 m: the wait keeps ground contact out of the measurement (the ground
+carries part of the weight, so a_up = 0 at less than hover thrust, and the estimate would learn low).
+PX4 waits for ``dist_bottom`` > 1 m because its land detector clears "landed" before the vehicle
+is clear of the ground and ``dist_bottom`` may come from a range finder or a terrain estimate
+(``MulticopterHoverThrustEstimator.cpp``). The client measures height with the estimate it
+controls on, from where the vehicle stood when the flight began; on the built-in vehicle that
+height wanders at most 0.10 m on the ground (σ 0.02 m), so 0.3 m is clear of the ground, and ground
+effect there is about 1.6 % of thrust for a 12-inch rotor (Cheeseman-Bennett, 1/(1 − (R/4z)²)). A
+vehicle that loses a rotor while it climbs slowly (a payload it was not told of) learns the hover
+thrust 1.5 s sooner (docs/vehicle.md, "One rotor failed").
 """
 
 from __future__ import annotations
@@ -56,7 +67,7 @@ class HoverThrustParams:
     vz_threshold_mps: float = 2.0  # HTE_VZ_THR
     vxy_threshold_mps: float = 10.0  # HTE_VXY_THR
     accel_lowpass_hz: float = 5.0  # PX4's velocity-derivative low-pass (MPC_VELD_LP)
-    in_air_height_m: float = 1.0  # PX4: dist_bottom > 1 m
+    in_air_height_m: float = 0.3  # m above the start; PX4 waits for dist_bottom > 1 m (module docstring)
 
 
 class HoverThrustEstimator:
