@@ -1,13 +1,15 @@
-"""A rotor failure anywhere costs ANN-PD under a metre (issue 10): each of the six rotors stopped at
-two instants of the paper mission, one in the dash (t = 7 s, about 15 m/s at the tilt limit) and
-one while mapping (the paper's 21 s), on the nominal vehicle and one 25 % heavier, flown over real
-MAVLink by ``annpd fly --speed max`` processes (``annpd_cli.flight.job``, as ``annpd compare``).
+"""A rotor failure costs ANN-PD under a metre (issue 10): each of the six rotors stopped at three
+instants of the paper mission, one at take-off (t = 1 s, the heavy vehicle 0.3 m up and 0.8 m below
+its climbing reference), one in the dash (t = 7 s, about 15 m/s at the tilt limit) and one while
+mapping (the paper's 21 s), on the nominal vehicle and one 25 % heavier, flown over real MAVLink by
+``annpd fly --speed max`` processes (``annpd_cli.flight.job``, as ``annpd compare``).
 
 Each flight must complete, touch down without a crash within 1 m of the secure site and lose at
 most 1.0 m of altitude below the reference in the 5 s after the failure (summary.json
 ``failure.altitude_drop_m``). The full grid (every rotor at every second, both masses, every
 controller) is ``missions/studies/rotor_failure_grid.toml`` for ``annpd sweep``; its figures are
-in docs/vehicle.md, "One rotor failed".
+in docs/vehicle.md, "One rotor failed", with the cells where the bound does not hold (the braking
+after the dash and the climb out of a mapping corner, on the heavy vehicle mostly).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "missions" / "paper.toml"
 GRID = REPO / "missions" / "studies" / "rotor_failure_grid.toml"
 NOMINAL_KG, HEAVY_KG = 2.206, 2.7575
-DASH_S, MAPPING_S = 7.0, 21.0
+TAKEOFF_S, DASH_S, MAPPING_S = 1.0, 7.0, 21.0
 ALTITUDE_DROP_MAX_M = 1.0
 LANDING_ERROR_MAX_M = 1.0
 
@@ -42,11 +44,11 @@ def _mission(tmp_path: Path, motor: int, at_s: float, mass_kg: float) -> Path:
     return path
 
 
-def test_annpd_loses_under_a_metre_for_any_rotor_in_the_dash_and_while_mapping(tmp_path):
+def test_annpd_loses_under_a_metre_for_any_rotor_at_takeoff_in_the_dash_and_while_mapping(tmp_path):
     cases = [
         (motor, at_s, mass_kg)
         for mass_kg in (NOMINAL_KG, HEAVY_KG)
-        for at_s in (DASH_S, MAPPING_S)
+        for at_s in (TAKEOFF_S, DASH_S, MAPPING_S)
         for motor in range(1, 7)
     ]
     jobs = [
