@@ -96,6 +96,9 @@ class Endpoint:
         self._next_statustext_step = 0
         self._statustext_id = 0
         self._next_batch_flush_step = 0
+        # Before this physics step nothing is due on any link and nothing waits to be flushed, so
+        # publish() returns at once unless the state changed (most steps; 0: work it out again).
+        self._quiet_until_step = 0
 
     # ---- sending ----------------------------------------------------------------------------
     def publish(self) -> None:
@@ -103,6 +106,8 @@ class Endpoint:
         HEARTBEAT at once on a state change, and the status texts (20 Hz)."""
         vehicle = self._vehicle
         step = vehicle.time_us // self._step_us
+        if step < self._quiet_until_step and vehicle.state_revision == self._state_revision:
+            return
         if vehicle.state_revision != self._state_revision:
             self._heartbeat_now(step)
         if step >= self._next_statustext_step:
@@ -124,6 +129,11 @@ class Endpoint:
         # everything up to it leaves together (fewer system calls and client wake-ups).
         if not self._clock.running_free:
             self._flush(lockstep_link, step)
+        self._quiet_until_step = min(
+            self._next_statustext_step,
+            self._next_batch_flush_step,
+            *[link.schedule.next_any_due for link in self.links],
+        )
 
     def repeat(self) -> None:
         """Re-send what the clock holds at: in BOOT the whole t = 0 state of every link (so
@@ -136,6 +146,7 @@ class Endpoint:
             link = self._context.lockstep_link
             link.send(messages.local_position_ned(link.mav, telemetry, self._vehicle.params))
         self._flush(None, 0)  # a held clock does not step: every link's queue leaves now
+        self._quiet_until_step = 0
 
     def _send_state(self, link: Link, telemetry: Telemetry) -> None:
         """One message of every stream ``link`` carries, from ``telemetry``."""
@@ -223,6 +234,7 @@ class Endpoint:
             # once-a-second repeat (a client that talks first need not wait to discover us).
             self._send_state(link, self._vehicle.telemetry())
         self._flush(link, self._vehicle.time_us // self._step_us)
+        self._quiet_until_step = 0  # a handler may have started a stream (SET_MESSAGE_INTERVAL)
 
     # ---- lifetime ---------------------------------------------------------------------------
     def close(self) -> None:
