@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from support_flightlog import synthetic_meta, synthetic_rows
 
 from annpd_cli import __version__
-from annpd_cli.flightlog import FLIGHT_CSV_COLUMNS, FlightLog, TlogWriter, read_flight_csv
+from annpd_cli.flightlog import FLIGHT_CSV_COLUMNS, FlightLog, TlogWriter, build_summary, memory, read_flight_csv
 from annpd_cli.flightlog.columns import format_field
 
 STAMP = datetime(2026, 12, 13, 3, 4, 5, tzinfo=UTC)
@@ -102,6 +102,73 @@ def test_row_formatting(tmp_path):
     assert read_flight_csv(log.path)["fault"][0] == "motor 1, no rpm"
     with pytest.raises(ValueError, match="47 values"):
         log.write_row(values[:-1])
+
+
+def _rows_as_the_flight_loop_writes():
+    """The synthetic rows with the failed motors as text ("1;4"), as the flight loop writes them."""
+    rows = synthetic_rows()
+    motors = FLIGHT_CSV_COLUMNS.index("failed_motors")
+    for values in rows:
+        values[motors] = ";".join(str(motor) for motor in values[motors])
+    return rows
+
+
+def _assert_same_columns(kept, read):
+    assert kept is not None and list(kept) == list(read) and kept.n_rows == read.n_rows > 0
+    for name in read:
+        assert kept[name].dtype == read[name].dtype, name
+        assert np.array_equal(kept[name], read[name], equal_nan=read[name].dtype.kind == "f"), name
+
+
+def test_rows_kept_in_memory_are_what_flight_csv_reads_back(tmp_path):
+    log = FlightLog.create(tmp_path, "synthetic", "annpd", 1, synthetic_meta())
+    rows = _rows_as_the_flight_loop_writes()
+    rows[3][FLIGHT_CSV_COLUMNS.index("armed")] = True  # bools as well as the loop's 0 and 1
+    rows[4][FLIGHT_CSV_COLUMNS.index("armed")] = 2  # written "2": not armed when read back
+    rows[5][FLIGHT_CSV_COLUMNS.index("fault")] = "no rpm"
+    rows[6][FLIGHT_CSV_COLUMNS.index("est_x_m")] = float("-inf")
+    for values in rows:
+        log.write_row(values)
+    log.flush()
+    _assert_same_columns(log.rows_written(), read_flight_csv(log.path))
+    assert build_summary(log.path, rows=log.rows_written()) == build_summary(log.path)
+
+
+@pytest.mark.parametrize(
+    ("column", "value"),
+    [
+        ("fault", "motor 1, no rpm"),  # quoted in the CSV
+        ("fault", 'say "hi"'),
+        ("event", "a\nb"),  # a space in the CSV
+        ("mode", 3),
+        ("failed_motors", [1, 4]),  # written "1;4"
+        ("est_x_m", 1),
+        ("est_x_m", True),
+        ("est_x_m", "1.5"),
+        ("est_x_m", np.float32(0.5)),
+        ("phase", 2.0),
+        ("phase", True),
+        ("armed", 1.0),
+    ],
+)
+def test_a_value_not_kept_exactly_leaves_the_rows_to_flight_csv(tmp_path, column, value):
+    log = FlightLog.create(tmp_path, "synthetic", "annpd", 1, synthetic_meta())
+    rows = _rows_as_the_flight_loop_writes()
+    rows[1][FLIGHT_CSV_COLUMNS.index(column)] = value
+    for values in rows[:3]:
+        log.write_row(values)
+    assert log.rows_written() is None
+
+
+def test_too_many_rows_are_left_to_flight_csv(tmp_path, monkeypatch):
+    monkeypatch.setattr(memory, "MAX_ROWS", 3)
+    log = FlightLog.create(tmp_path, "synthetic", "annpd", 1, synthetic_meta())
+    rows = _rows_as_the_flight_loop_writes()
+    for values in rows[:3]:
+        log.write_row(values)
+    assert log.rows_written() is not None
+    log.write_row(rows[3])
+    assert log.rows_written() is None
 
 
 @given(st.floats(allow_nan=False))

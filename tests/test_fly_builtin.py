@@ -11,6 +11,8 @@ import pytest
 from pymavlink import mavutil
 from support_cli import annpd
 
+from annpd_cli.flightlog import build_summary
+
 
 def _summary(done) -> dict:
     assert done.returncode == 0, f"exit {done.returncode}: {done.stderr[-2000:]}"
@@ -61,6 +63,8 @@ def test_paper_mission_completes_survives_the_failure_and_lands_at_the_site(tmp_
     for name in ("flight.csv", "telemetry.tlog", "summary.json", "meta.json"):
         assert (log_dir / name).stat().st_size > 0, name
     assert "motor_failure:1" in (log_dir / "flight.csv").read_text()
+    # The summary came from the rows the flight kept in memory: flight.csv read back says the same.
+    assert json.loads((log_dir / "summary.json").read_text()) == build_summary(log_dir)
     monkeypatch.setenv("MAVLINK20", "1")  # mavutil picks its MAVLink 2 parser when the log is opened
     senders = _tlog_senders(log_dir / "telemetry.tlog")
     assert senders.get((1, 1), 0) > 1000 and senders.get((255, 190), 0) > 1000, senders  # both directions

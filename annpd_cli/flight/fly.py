@@ -181,7 +181,7 @@ def fly(
         if builtin:
             vehicle.terminate()  # done with it: it stops while the summary is computed
         log.flush()  # the summary reads every row back
-        summary = flightlog.build_summary(log.path)
+        summary = flightlog.build_summary(log.path, rows=log.rows_written())
         log.finish(summary)
         return FlightOutcome(log_dir=log.path, summary=summary)
 

@@ -61,11 +61,15 @@ def read_meta(log_dir: Path | str, warn: Callable[[str], None] | None = None) ->
 
 
 def build_summary(
-    log_dir: Path | str, params: MetricsParams = DEFAULT_METRICS_PARAMS, warn: Callable[[str], None] | None = None
+    log_dir: Path | str,
+    params: MetricsParams = DEFAULT_METRICS_PARAMS,
+    warn: Callable[[str], None] | None = None,
+    rows: FlightRows | None = None,
 ) -> dict[str, Any]:
     """Recompute the summary of the flight logged in ``log_dir`` (schema: issue 4, "Logs").
 
-    ``warn`` gets the warnings of ``read_meta`` (one line each).
+    ``warn`` gets the warnings of ``read_meta`` (one line each). ``rows``: the log's flight.csv
+    rows if already at hand (``FlightLog.rows_written`` of the flight just flown), else it is read.
 
     Verdicts:
 
@@ -103,7 +107,8 @@ def build_summary(
     """
     log_dir = Path(log_dir)
     meta = read_meta(log_dir, warn)
-    rows = read_flight_csv(log_dir / FLIGHT_CSV)
+    if rows is None:
+        rows = read_flight_csv(log_dir / FLIGHT_CSV)
     touchdown = touchdown_index(rows, params)
     mission = mission_mask(rows, touchdown)
     mission_rows = np.flatnonzero(mission)

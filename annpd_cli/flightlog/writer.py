@@ -20,11 +20,15 @@ import sys
 from collections.abc import Sequence
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from annpd_cli import __version__
 from annpd_cli.flightlog.columns import HEADER_LINE, format_row
+from annpd_cli.flightlog.memory import RowMemory
 from annpd_cli.flightlog.tlog import TlogWriter, write_all
+
+if TYPE_CHECKING:
+    from annpd_cli.flightlog.reader import FlightRows
 
 FLIGHT_CSV = "flight.csv"
 META_JSON = "meta.json"
@@ -54,6 +58,7 @@ class FlightLog:
         self._csv_fd: int | None = csv_fd
         self._rows = bytearray()  # formatted rows not yet written
         self._first_buffered_ms: int | None = None  # time_boot_ms of the oldest of them
+        self._memory = RowMemory()
 
     @classmethod
     def create(
@@ -130,12 +135,19 @@ class FlightLog:
         if not isinstance(row_ms, int):
             raise ValueError(f"a flight.csv row starts with time_boot_ms, an int, not {row_ms!r}")
         self._rows += format_row(values)
+        self._memory.append(values)
         first_ms = self._first_buffered_ms
         if first_ms is None:
             self._first_buffered_ms = first_ms = row_ms
         # A clock that went back (a rebooted vehicle) flushes too, rather than holding rows forever.
         if not 0 <= row_ms - first_ms < ROW_BATCH_MS:
             self.flush()
+
+    def rows_written(self) -> FlightRows | None:
+        """Every row written so far, as ``read_flight_csv`` would read them back from flight.csv,
+        without reading it (``flightlog.memory``); None when they are not kept (too many rows, or a
+        value of a type not kept exactly): then read the file."""
+        return self._memory.rows(self.csv_path)
 
     def flush(self) -> None:
         """Write the buffered rows to flight.csv, then the tlog's buffered packets."""
