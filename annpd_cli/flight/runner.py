@@ -13,7 +13,7 @@ previous one's answer, which a lockstepping vehicle always sends before its next
 events (motor failures) go out at the sample at which they fall due. That is what makes a lockstep
 flight repeatable to the bit. Mode changes count once the HEARTBEAT shows them
 (:class:`~annpd_cli.link.ModeChange`, on vehicle time); arming likewise. The runner never blocks
-and says nothing itself; the flight task (:mod:`annpd_cli.flight.fly`) waits on its flags and
+and says nothing itself; the flight task (:mod:`annpd_cli.flight.session`) waits on its flags and
 reports what it found (``vehicle``, ``differences``, ``warnings``).
 """
 
@@ -33,6 +33,7 @@ from ..link import Link, ModeChange, landed_state_name, result_name
 from ..mission import VEHICLE_PARAMS, Mission, MotorEvent, Plan
 from ..mission.model import Land
 from ..state import Estimate, Reference, Vector3
+from .errors import FlightAborted, VehicleMismatch
 from .landing import FALLBACK_AFTER_S, FALLBACK_MODE, rate_descent_due, rate_descent_setpoint
 from .limits import VehicleLimits, mission_errors, mission_warnings, same_value
 
@@ -67,16 +68,6 @@ UNREAD_STREAMS = (
     mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
     mavlink.MAVLINK_MSG_ID_ODOMETRY,
 )
-
-
-class FlightAborted(RuntimeError):
-    """The flight could not start or had to stop; the message is one line."""
-
-
-class VehicleMismatch(FlightAborted):
-    """The mission cannot fly on this vehicle as written (``file:line: field: message``): a motor
-    event beyond its motors, a declared parameter it does not have; found at connect, before
-    anything was armed."""
 
 
 @dataclass(slots=True)

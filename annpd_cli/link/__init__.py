@@ -4,23 +4,42 @@ The link imports pymavlink's MAVLink 2 dialect (``pymavlink.dialects.v20.common`
 frames everything it sends as MAVLink 2 whatever the ``MAVLINK20`` environment variable says.
 """
 
-from .connection import (
-    RESULT_TIMEOUT,
-    HeartbeatLost,
-    Link,
-    LinkError,
-    LinkTimeout,
-    PendingCommand,
-    VehicleStatus,
-    decode_param_value,
-    encode_param_value,
-    landed_state_name,
-    result_name,
-)
-from .mode_change import ModeChange, change_mode
+import importlib
+from typing import TYPE_CHECKING
+
+from .errors import HeartbeatLost, LinkError, LinkTimeout
 from .signing import SigningKeyError, load_signing_key
 from .transport import Transport, TransportError, open_transport
 from .url import LinkUrl, LinkUrlError, parse_url
+
+if TYPE_CHECKING:
+    from .connection import (
+        RESULT_TIMEOUT,
+        Link,
+        PendingCommand,
+        VehicleStatus,
+        decode_param_value,
+        encode_param_value,
+        landed_state_name,
+        result_name,
+    )
+    from .mode_change import ModeChange, change_mode
+
+# Name -> the module that defines it, for the names that need pymavlink (about 20 ms to import):
+# imported on first use, so that checking a URL, reading a key or catching a link error does not
+# wait for it (``annpd fly`` starts the built-in vehicle first).
+_ON_FIRST_USE = {
+    "RESULT_TIMEOUT": "connection",
+    "Link": "connection",
+    "PendingCommand": "connection",
+    "VehicleStatus": "connection",
+    "decode_param_value": "connection",
+    "encode_param_value": "connection",
+    "landed_state_name": "connection",
+    "result_name": "connection",
+    "ModeChange": "mode_change",
+    "change_mode": "mode_change",
+}
 
 __all__ = [
     "RESULT_TIMEOUT",
@@ -45,3 +64,11 @@ __all__ = [
     "parse_url",
     "result_name",
 ]
+
+
+def __getattr__(name: str) -> object:
+    """The link and what needs pymavlink, imported when first asked for (PEP 562)."""
+    module = _ON_FIRST_USE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)

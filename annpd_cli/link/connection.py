@@ -20,6 +20,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from ..state import Quaternion, Vector3
 from . import px4
+from .errors import HeartbeatLost, LinkError, LinkTimeout
 from .signing import signing_timestamp_now
 from .transport import Transport, open_transport
 from .url import LinkUrl, parse_url
@@ -90,18 +91,6 @@ def _with_ignore_bits(values: Vector3, bits: tuple[int, int, int]) -> tuple[int,
         else:
             sent[i] = values[i]
     return mask, (sent[0], sent[1], sent[2])
-
-
-class LinkError(RuntimeError):
-    """A link-level failure; the message is one line fit for the user."""
-
-
-class LinkTimeout(LinkError):
-    """Something we waited for did not arrive in time."""
-
-
-class HeartbeatLost(LinkError):
-    """The vehicle's heartbeat stopped for longer than the allowed gap."""
 
 
 def result_name(result: int) -> str:
@@ -190,6 +179,8 @@ class Link:
         signing_key: 32-byte MAVLink 2 signing key: everything we send is signed.
         require_signing: with a key, drop every unsigned or wrongly signed message (otherwise
             unsigned ones are accepted, wrongly signed ones still dropped).
+        transport: the transport of ``url``, already open (the built-in vehicle's client port is
+            bound before the vehicle starts, so that it knows where to send); None opens it.
     """
 
     def __init__(
@@ -203,9 +194,10 @@ class Link:
         packet_hook: Callable[[bytes], None] | None = None,
         signing_key: bytes | None = None,
         require_signing: bool = False,
+        transport: Transport | None = None,
     ) -> None:
         self.url = url if isinstance(url, LinkUrl) else parse_url(url)
-        self.transport: Transport = open_transport(self.url)
+        self.transport: Transport = transport if transport is not None else open_transport(self.url)
         self.mav = mavlink.MAVLink(self.transport, srcSystem=source_system, srcComponent=source_component)
         self.mav.robust_parsing = True
         if signing_key is not None:
