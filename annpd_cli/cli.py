@@ -744,6 +744,10 @@ def sim_command(ctx: typer.Context) -> None:
 
 def main() -> None:
     """Console-script entry point: one-line errors and the documented exit statuses."""
+    # numpy's OpenBLAS starts a worker thread per core that spins after every call. annpd's matrices
+    # are tiny and its parallelism is flights in processes (and the vehicle in its own), so one
+    # thread each: set before numpy is first imported, inherited by those processes; a user's setting wins.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     try:
         status = app(standalone_mode=False)
     except CliError as exc:

@@ -8,9 +8,15 @@ vehicle flies on (its offboard-loss failsafe lands it) rather than vanishing in 
 
 from __future__ import annotations
 
+import os
+
+# numpy's OpenBLAS starts a worker thread per core that spins after every call; the vehicle's
+# matrices are 3x3 to 6x6, so it only takes CPU from the vehicle and its client (about 50 ms at
+# start, the navigation filter's start-up). Set before numpy is first imported; a user's setting wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import gc
-import os
 import signal
 import sys
 import time

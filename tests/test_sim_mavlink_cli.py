@@ -6,6 +6,7 @@ import signal
 import struct
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from support_vehicle import mavlink_client, say_hello, start_vehicle, wait_message
@@ -83,6 +84,15 @@ def test_listening_line_and_sigint_stop_cleanly():
         vehicle.process.wait(5.0)
     assert vehicle.returncode == 0
     assert "sim: stopped at vehicle t=" in vehicle.stderr_text and "messages=" in vehicle.stderr_text
+
+
+def test_the_vehicle_runs_on_one_thread(monkeypatch):
+    """numpy's OpenBLAS would start a worker thread per core that spins after every call: the
+    vehicle asks for none, unless its user says otherwise."""
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    with start_vehicle("--seed", "1") as vehicle:
+        assert "numpy" in (Path(f"/proc/{vehicle.process.pid}/maps").read_text())  # it has loaded numpy
+        assert len(list(Path(f"/proc/{vehicle.process.pid}/task").iterdir())) == 1
 
 
 def test_boot_parameters_are_what_the_vehicle_reports_over_mavlink():
