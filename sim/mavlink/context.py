@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -24,7 +23,6 @@ if TYPE_CHECKING:
     from sim.vehicle import Vehicle
 
 
-@dataclass
 class Context:
     """The endpoint's state that handlers read and act on.
 
@@ -32,12 +30,23 @@ class Context:
     ``clock``; ``monitor``: the ground-station link monitor.
     """
 
-    vehicle: Vehicle
-    counters: EndpointCounters
-    sysid: int
-    clock: Clock
-    lockstep_link: Link
-    monitor: LinkMonitor
+    # A plain class, not a dataclass: compiled, a dataclass records its fields' classes when this
+    # module loads, before link_monitor (which imports this module) has made LinkMonitor.
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        counters: EndpointCounters,
+        sysid: int,
+        clock: Clock,
+        lockstep_link: Link,
+        monitor: LinkMonitor,
+    ) -> None:
+        self.vehicle = vehicle
+        self.counters = counters
+        self.sysid = sysid
+        self.clock = clock
+        self.lockstep_link = lockstep_link
+        self.monitor = monitor
 
     def addressed_to_us(self, target_system: int, target_component: int) -> bool:
         """The setpoint/parameter targeting rule of PX4's receiver: our ids or broadcast 0;
