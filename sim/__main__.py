@@ -38,8 +38,6 @@ OFFBOARD_REMOTE_PORT_BASE = 14540
 OFFBOARD_REMOTE_PORT_LAST = 14549  # PX4 SITL sends instances above 9 to 14549
 GCS_LOCAL_PORT_BASE = 18570
 GCS_REMOTE_PORT = 14550
-MAX_STEPS_PER_TURN = 25  # receive at least every 50 ms of vehicle time
-MAX_WAIT_S = 0.05  # wake at least this often (signals, pacing)
 GC_THRESHOLDS = (20_000, 20, 20)  # young-generation allocations, then the two older generations' counts
 
 
@@ -214,7 +212,7 @@ class _ParentWatch:
 
 
 class _StopFlag:
-    """Set by SIGINT/SIGTERM; the loop notices within MAX_WAIT_S."""
+    """Set by SIGINT/SIGTERM; the loop notices within ``endpoint.MAX_WAIT_S``."""
 
     def __init__(self) -> None:
         self.stop = False
@@ -287,7 +285,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     wall_start_s = time.monotonic()
     endpoint.publish()  # the t = 0 state
     try:
-        _run(vehicle, endpoint, clock, stop, parent_watch)
+        endpoint.run(lambda: stop.stop or (parent_watch is not None and parent_watch.done(vehicle)))
     finally:
         endpoint.close()
     wall_s = time.monotonic() - wall_start_s
@@ -304,28 +302,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         flush=True,
     )
     return 0
-
-
-def _run(
-    vehicle: Vehicle, endpoint: Endpoint, clock: Clock, stop: _StopFlag, parent_watch: _ParentWatch | None
-) -> None:
-    """The one loop: receive, repeat what the clock holds at, step while the clock allows; until
-    a signal, or until ``parent_watch`` says the orphaned vehicle is done."""
-    monotonic = time.monotonic
-    while not stop.stop and not (parent_watch is not None and parent_watch.done(vehicle)):
-        now = monotonic()
-        clock.update(now)
-        if clock.take_repeat(now):
-            endpoint.repeat()
-        endpoint.poll(min(clock.seconds_until_due(now), MAX_WAIT_S))
-        now = monotonic()
-        clock.update(now)
-        steps = 0
-        while steps < MAX_STEPS_PER_TURN and clock.may_step(now):
-            vehicle.step()
-            clock.on_step()
-            endpoint.publish()
-            steps += 1
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import select
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -34,6 +34,8 @@ STATUSTEXT_RATE_HZ = 20.0  # PX4's STATUSTEXT stream rate (mavlink_main.cpp)
 # In lockstep the links nobody lockstep-waits on (the ground station's) leave at most this many physics
 # steps (0.1 s of vehicle time, a few ms of wall time) late, in fewer datagrams.
 BATCH_FLUSH_STEPS = 50
+MAX_STEPS_PER_TURN = 25  # receive at least every 50 ms of vehicle time
+MAX_WAIT_S = 0.05  # wake at least this often (signals, pacing)
 _HEARTBEAT = mavlink.MAVLINK_MSG_ID_HEARTBEAT
 _LOCAL_POSITION_NED = mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED
 
@@ -99,6 +101,28 @@ class Endpoint:
         # Before this physics step nothing is due on any link and nothing waits to be flushed, so
         # publish() returns at once unless the state changed (most steps; 0: work it out again).
         self._quiet_until_step = 0
+
+    # ---- the loop -----------------------------------------------------------------------------
+    def run(self, stopped: Callable[[], bool]) -> None:
+        """The vehicle's one loop, until ``stopped()``: receive, repeat what the clock holds at, step
+        (and publish) while the clock allows, at most MAX_STEPS_PER_TURN steps between two receives.
+        Here rather than in ``sim.__main__``: compiled, its calls per physics step are native ones."""
+        vehicle, clock = self._vehicle, self._clock
+        monotonic = time.monotonic
+        while not stopped():
+            now = monotonic()
+            clock.update(now)
+            if clock.take_repeat(now):
+                self.repeat()
+            self.poll(min(clock.seconds_until_due(now), MAX_WAIT_S))
+            now = monotonic()
+            clock.update(now)
+            steps = 0
+            while steps < MAX_STEPS_PER_TURN and clock.may_step(now):
+                vehicle.step()
+                clock.on_step()
+                self.publish()
+                steps += 1
 
     # ---- sending ----------------------------------------------------------------------------
     def publish(self) -> None:
