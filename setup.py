@@ -78,6 +78,8 @@ COMPILED_GROUPS: dict[str, list[str]] = {
         "annpd_cli/control/gains.py",
         "annpd_cli/control/hover_thrust.py",
         "annpd_cli/control/pid.py",
+        "annpd_cli/flight/runner.py",
+        "annpd_cli/link/connection.py",
         "annpd_cli/mission/model.py",
         "annpd_cli/mission/plan.py",
         "annpd_cli/mission/profile.py",
