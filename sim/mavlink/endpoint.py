@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import select
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -34,6 +34,8 @@ STATUSTEXT_RATE_HZ = 20.0  # PX4's STATUSTEXT stream rate (mavlink_main.cpp)
 # In lockstep the links nobody lockstep-waits on (the ground station's) leave at most this many physics
 # steps (0.1 s of vehicle time, a few ms of wall time) late, in fewer datagrams.
 BATCH_FLUSH_STEPS = 50
+MAX_STEPS_PER_TURN = 25  # receive at least every 50 ms of vehicle time
+MAX_WAIT_S = 0.05  # wake at least this often (signals, pacing)
 _HEARTBEAT = mavlink.MAVLINK_MSG_ID_HEARTBEAT
 _LOCAL_POSITION_NED = mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED
 
@@ -96,6 +98,31 @@ class Endpoint:
         self._next_statustext_step = 0
         self._statustext_id = 0
         self._next_batch_flush_step = 0
+        # Before this physics step nothing is due on any link and nothing waits to be flushed, so
+        # publish() returns at once unless the state changed (most steps; 0: work it out again).
+        self._quiet_until_step = 0
+
+    # ---- the loop -----------------------------------------------------------------------------
+    def run(self, stopped: Callable[[], bool]) -> None:
+        """The vehicle's one loop, until ``stopped()``: receive, repeat what the clock holds at, step
+        (and publish) while the clock allows, at most MAX_STEPS_PER_TURN steps between two receives.
+        Here rather than in ``sim.__main__``: compiled, its calls per physics step are native ones."""
+        vehicle, clock = self._vehicle, self._clock
+        monotonic = time.monotonic
+        while not stopped():
+            now = monotonic()
+            clock.update(now)
+            if clock.take_repeat(now):
+                self.repeat()
+            self.poll(min(clock.seconds_until_due(now), MAX_WAIT_S))
+            now = monotonic()
+            clock.update(now)
+            steps = 0
+            while steps < MAX_STEPS_PER_TURN and clock.may_step(now):
+                vehicle.step()
+                clock.on_step()
+                self.publish()
+                steps += 1
 
     # ---- sending ----------------------------------------------------------------------------
     def publish(self) -> None:
@@ -103,6 +130,8 @@ class Endpoint:
         HEARTBEAT at once on a state change, and the status texts (20 Hz)."""
         vehicle = self._vehicle
         step = vehicle.time_us // self._step_us
+        if step < self._quiet_until_step and vehicle.state_revision == self._state_revision:
+            return
         if vehicle.state_revision != self._state_revision:
             self._heartbeat_now(step)
         if step >= self._next_statustext_step:
@@ -124,6 +153,11 @@ class Endpoint:
         # everything up to it leaves together (fewer system calls and client wake-ups).
         if not self._clock.running_free:
             self._flush(lockstep_link, step)
+        self._quiet_until_step = min(
+            self._next_statustext_step,
+            self._next_batch_flush_step,
+            *[link.schedule.next_any_due for link in self.links],
+        )
 
     def repeat(self) -> None:
         """Re-send what the clock holds at: in BOOT the whole t = 0 state of every link (so
@@ -136,6 +170,7 @@ class Endpoint:
             link = self._context.lockstep_link
             link.send(messages.local_position_ned(link.mav, telemetry, self._vehicle.params))
         self._flush(None, 0)  # a held clock does not step: every link's queue leaves now
+        self._quiet_until_step = 0
 
     def _send_state(self, link: Link, telemetry: Telemetry) -> None:
         """One message of every stream ``link`` carries, from ``telemetry``."""
@@ -223,6 +258,7 @@ class Endpoint:
             # once-a-second repeat (a client that talks first need not wait to discover us).
             self._send_state(link, self._vehicle.telemetry())
         self._flush(link, self._vehicle.time_us // self._step_us)
+        self._quiet_until_step = 0  # a handler may have started a stream (SET_MESSAGE_INTERVAL)
 
     # ---- lifetime ---------------------------------------------------------------------------
     def close(self) -> None:
