@@ -137,7 +137,7 @@ def fly(
                 warning(
                     f"{options.mission_path}: [vehicle] settings apply to the built-in vehicle only; ignored on {url}"
                 )
-        from .session import fly_mission  # loaded already with the built-in vehicle
+        from .session import fly_mission  # imported already while a built-in vehicle started
 
         try:
             fly_mission(link, log, options, seed, builtin, url, say, warning, confirm, view)
