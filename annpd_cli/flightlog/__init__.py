@@ -2,7 +2,8 @@
 
 ``FlightLog.create`` opens a log directory; the flight loop calls ``write_row`` once per control
 step (rows go to disk within 0.1 s of vehicle time), feeds ``log.tlog`` every MAVLink packet, and
-ends with ``flush()``, then ``finish(build_summary(log.path))``.
+ends with ``flush()``, then ``finish(build_summary(log.path, rows=log.rows_written()))`` (the rows
+kept as written, which read back the same: ``flightlog/memory.py``).
 ``read_flight_csv`` and ``build_summary`` read a log back, also one cut short by a kill.
 
 The readers and metrics need numpy, which costs about 0.1 s to import; they are imported on first
