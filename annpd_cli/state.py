@@ -35,13 +35,9 @@ class Estimate:
     """The vehicle's own state estimate at one instant, as received over MAVLink.
 
     ``t_s`` is the vehicle's clock (``time_boot_ms`` / 1000), never the wall clock.
-    ``allocated_thrust``: the collective thrust (normalised, the mean over the motors) of the
-    actuator outputs the vehicle reported since the previous estimate (SERVO_OUTPUT_RAW), None if
-    no new report came (docs/controller.md, "The attitude mapping").
     """
 
     t_s: float
     position_ned_m: Vector3
     velocity_ned_mps: Vector3
     attitude_q_wxyz: Quaternion = (1.0, 0.0, 0.0, 0.0)
-    allocated_thrust: float | None = None

@@ -3,9 +3,7 @@
 The plant is a vehicle in vertical flight: a_up = g·T·r22/T_true − g with a 50 ms first-order
 motor lag and a small velocity noise on the 50 Hz samples (seeded), flown by a PD on the height
 that maps its acceleration to thrust with the *estimated* hover thrust, as the attitude controllers
-do. The advertised hover thrust is 30 % off; the estimate must find the true one. Optionally the
-autopilot delivers only a fraction of the commanded thrust (an allocator desaturating) and reports
-what it delivered every few samples, as SERVO_OUTPUT_RAW does at 10 Hz. ~1 s.
+do. The advertised hover thrust is 30 % off; the estimate must find the true one. ~1 s.
 """
 
 from __future__ import annotations
@@ -37,14 +35,8 @@ def fly(
     true_hover: float = TRUE_HOVER,
     seed: int = 1,
     roll_rad: float = 0.0,
-    delivered_fraction: float = 1.0,
-    report_every: int = 0,
-    reports_until_s: float = math.inf,
 ) -> list[tuple[float, float, float]]:
-    """Fly the plant (module docstring); returns (t_s, height_m, estimate) per sample. The
-    autopilot delivers ``delivered_fraction`` of the commanded thrust and, if ``report_every``,
-    reports the thrust it delivered over the last sample every that many samples until
-    ``reports_until_s``."""
+    """Fly the plant (module docstring); returns (t_s, height_m, estimate) per sample."""
     rng = np.random.default_rng(seed)
     dt = 1.0 / RATE_HZ
     substeps = 10
@@ -53,21 +45,18 @@ def fly(
     thrust_actual = 0.0
     attitude = tilted(roll_rad)
     r22 = math.cos(roll_rad)
-    delivered = 0.0
     out = []
     for k in range(round(seconds * RATE_HZ)):
         t_s = k * dt
         noisy_v = v + rng.normal(0.0, 0.02)
-        reported = delivered if report_every and k % report_every == 0 and t_s < reports_until_s else None
-        estimate = Estimate(t_s, (0.0, 0.0, -z), (0.0, 0.0, -noisy_v), attitude, reported)
+        estimate = Estimate(t_s, (0.0, 0.0, -z), (0.0, 0.0, -noisy_v), attitude)
         estimator.update(estimate)
         hover = estimator.hover_thrust
         a_wanted = 8.0 * (target_height_m - z) + 4.0 * (0.0 - noisy_v)
         thrust = min(max(hover * (1.0 + a_wanted / GRAVITY_MPS2) / r22, 0.0), 1.0)
         estimator.set_commanded_thrust(thrust, attitude)
-        delivered = delivered_fraction * thrust
         for _ in range(substeps):
-            thrust_actual += (delivered - thrust_actual) * h / 0.05
+            thrust_actual += (thrust - thrust_actual) * h / 0.05
             acc = GRAVITY_MPS2 * thrust_actual * r22 / true_hover - GRAVITY_MPS2
             if z <= 0.0 and acc < 0.0:
                 acc, v = 0.0, 0.0  # on the ground
@@ -125,58 +114,6 @@ def test_a_fault_without_thrust_skips_the_next_measurement():
     estimator.set_commanded_thrust(None, LEVEL)
     estimator.update(Estimate(6.0, (0.0, 0.0, -3.0), (0.0, 0.0, -50.0)))  # absurd, but no thrust known
     assert estimator.hover_thrust == learnt
-
-
-@pytest.mark.parametrize(
-    ("advertised", "kwargs", "hover", "variance"),
-    [
-        (0.175, {}, 0.24997944766953553, 1.940685530001278e-06),
-        (0.3, {"roll_rad": 0.5}, 0.24998840918159057, 1.9494867551393594e-06),
-        (0.2, {"seed": 3}, 0.2500538844987461, 1.9441842375388814e-06),
-    ],
-)
-def test_without_output_reports_the_estimate_is_what_it_was_before_they_were_used(advertised, kwargs, hover, variance):
-    """The figures the estimator gave on this plant before it could fuse actuator outputs (main
-    5adc807), to the bit: a vehicle that does not stream them is flown exactly as before."""
-    estimator = HoverThrustEstimator(advertised)
-    fly(estimator, 15.0, **kwargs)
-    assert (estimator.hover_thrust, estimator.variance) == (hover, variance)
-
-
-DELIVERED = 0.6  # of the commanded thrust: the allocator desaturates (a rotor lost, say)
-
-
-def test_with_output_reports_the_estimate_learns_the_hover_thrust_of_the_thrust_delivered():
-    """The autopilot delivers 60 % of what is commanded and reports it at 10 Hz: the estimate is the
-    hover thrust in delivered thrust (0.25), not the commanded thrust that holds the vehicle
-    (0.25/0.6 = 0.417), which is what the commanded thrust alone teaches it."""
-    reported = HoverThrustEstimator(0.3)  # range 0.1..0.5: both answers are inside
-    fly(reported, 20.0, delivered_fraction=DELIVERED, report_every=5)
-    assert reported.hover_thrust == pytest.approx(TRUE_HOVER, abs=0.005)
-    commanded = HoverThrustEstimator(0.3)
-    fly(commanded, 20.0, delivered_fraction=DELIVERED)
-    assert commanded.hover_thrust == pytest.approx(TRUE_HOVER / DELIVERED, abs=0.005)
-
-
-def test_without_a_report_for_half_a_second_the_commanded_thrust_is_fused_again():
-    estimator = HoverThrustEstimator(0.3)
-    fly(estimator, 10.0, delivered_fraction=DELIVERED, report_every=5)
-    assert estimator.hover_thrust == pytest.approx(TRUE_HOVER, abs=0.005)
-    estimator.reset()
-    fly(estimator, 30.0, delivered_fraction=DELIVERED, report_every=5, reports_until_s=10.0)
-    assert estimator.hover_thrust == pytest.approx(TRUE_HOVER / DELIVERED, abs=0.01)
-
-
-def test_a_sample_without_a_new_report_only_predicts():
-    """Between reports (within the timeout) nothing is fused, as PX4 fuses only on a new allocator
-    status; the variance grows by PX4's process noise over the sample."""
-    estimator = HoverThrustEstimator(0.2)
-    fly(estimator, 6.0, report_every=5)  # the last sample (k = 299) had no report; k = 295 did
-    learnt, variance = estimator.hover_thrust, estimator.variance
-    estimator.set_commanded_thrust(0.9, LEVEL)
-    estimator.update(Estimate(6.0, (0.0, 0.0, -3.0), (0.0, 0.0, -50.0)))  # absurd, and no report
-    assert estimator.hover_thrust == learnt
-    assert estimator.variance == pytest.approx(variance + (0.0036 * 0.02) ** 2, rel=1e-9)
 
 
 @pytest.mark.parametrize("controller_class", [AnnPdController, PidPosController])

@@ -140,8 +140,7 @@ class _AccelerationController(ABC):
         """One control step at vehicle time ``t_s`` (s); see the class docstring."""
         setpoint = self._step(t_s, reference, estimate)
         # A thrust at a limit says little about the hover thrust: the autopilot's allocator then
-        # often gives less (PX4's own estimator takes the allocated thrust; ours takes the actuator
-        # outputs' when the vehicle reports them, and then ignores this).
+        # often gives less (PX4's own estimator takes the allocated thrust, which we cannot see).
         thrust = setpoint.thrust
         mapper = self._mapper
         at_limit = thrust is None or not mapper.thrust_min < thrust < mapper.thrust_max

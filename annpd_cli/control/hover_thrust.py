@@ -8,25 +8,10 @@ advertised value and corrects it from the client's own data, as PX4 does onboard
 step (docs/controller.md, "The attitude mapping").
 
 Model (local NED, up positive for the measurement): the vertical specific force is proportional to
-the vertical thrust, so a_up = g·T_up/T_h − g, with T_up the collective thrust projected on the
-vertical and T_h the state. Measurement: a_up from the difference of successive velocity estimates
-(LOCAL_POSITION_NED), low-passed at ``accel_lowpass_hz`` together with T_up, so that both see the
-same delay.
-
-Which thrust: PX4 fuses the *allocated* thrust (``vehicle_thrust_setpoint`` minus
-``control_allocator_status.unallocated_thrust``, rotated with the current attitude), and only when
-a new allocator status has arrived (``MulticopterHoverThrustEstimator.cpp``). The client cannot see
-the allocator, but it can see the actuator outputs (SERVO_OUTPUT_RAW, 10 Hz on PX4's onboard link):
-when the estimate carries ``allocated_thrust`` (their collective, from an output report new since
-the previous sample), T_up is the latest reported collective, held between reports, projected with
-the attitude of this sample, and a sample is fused only when a new report came with it (PX4's "only
-on a fresh allocator status"); between reports the variance still grows. The residual, test-ratio
-and noise low-passes then step over the time since the last fusion. Without a report for
-``outputs_timeout_s`` (a vehicle that does not stream them), T_up is the collective commanded at the
-previous sample with the attitude measured then, exactly as before outputs were used (none when that
-thrust was at a limit). The outputs are not quite PX4's allocated thrust: a stopped motor reads zero
-there, while PX4's allocator, not told of the failure, still counts it at its setpoint
-(``ControlAllocator.cpp`` stops it only when publishing), so the client sees the thrust delivered.
+the vertical thrust, so a_up = g·T_up/T_h − g, with T_up the collective thrust commanded at the
+previous sample projected on the vertical with the attitude measured then, and T_h the state.
+Measurement: a_up from the difference of successive velocity estimates (LOCAL_POSITION_NED),
+low-passed at ``accel_lowpass_hz`` together with T_up, so that both see the same delay.
 
 Filter, per sample of period dt: the state variance grows by process_noise²·dt² (PX4's form);
 the innovation ν = a_up − (g·T_up/T_h − g) with H = −g·T_up/T_h² and S = H²·P + R; a sample is
@@ -83,22 +68,17 @@ class HoverThrustParams:
     vxy_threshold_mps: float = 10.0  # HTE_VXY_THR
     accel_lowpass_hz: float = 5.0  # PX4's velocity-derivative low-pass (MPC_VELD_LP)
     in_air_height_m: float = 0.3  # m above the start; PX4 waits for dist_bottom > 1 m (module docstring)
-    outputs_timeout_s: float = 0.5  # s without an output report: back to the commanded thrust (5 of PX4's 10 Hz)
 
 
 class HoverThrustEstimator:
-    """See the module docstring. Per state sample: :meth:`update` with the estimate (and its
-    ``allocated_thrust`` when an output report came), then (once the controller has decided)
-    :meth:`set_commanded_thrust`; read ``hover_thrust`` (the estimate, normalised) and
-    ``variance`` (normalised thrust²)."""
+    """See the module docstring. Per state sample: :meth:`update` with the estimate, then (once
+    the controller has decided) :meth:`set_commanded_thrust`; read ``hover_thrust`` (the
+    estimate, normalised) and ``variance`` (normalised thrust²)."""
 
     __slots__ = (
         "_acc_lpf",
-        "_allocated",
-        "_allocated_t_s",
         "_bias_lpf",
         "_filtering",
-        "_fused_t_s",
         "_ground_z_m",
         "_in_air",
         "_last",
@@ -109,7 +89,6 @@ class HoverThrustEstimator:
         "_ratio_lpf",
         "_thrust_lpf",
         "_thrust_up",
-        "_var_growth",
         "advertised",
         "hover_thrust",
         "variance",
@@ -135,10 +114,6 @@ class HoverThrustEstimator:
         self._in_air = False
         self._last: tuple[float, float] | None = None  # (t_s, v_z) of the last sample
         self._thrust_up = math.nan  # commanded at the last sample, projected on the vertical
-        self._allocated = math.nan  # the latest output report's collective thrust, normalised
-        self._allocated_t_s = -math.inf  # the sample it came with (vehicle time, s)
-        self._fused_t_s = -math.inf  # the last fused sample (vehicle time, s)
-        self._var_growth = 0.0  # the variance growth since the last fusion
 
     def reset(self) -> None:
         """Back to the advertised hover thrust and its initial uncertainty, on the ground."""
@@ -151,9 +126,6 @@ class HoverThrustEstimator:
         self._in_air = False
         self._last = None
         self._thrust_up = math.nan
-        self._allocated = math.nan
-        self._allocated_t_s = self._fused_t_s = -math.inf
-        self._var_growth = 0.0
 
     def set_commanded_thrust(self, thrust: float | None, attitude_q_wxyz: Quaternion) -> None:
         """The collective thrust (normalised) commanded at this sample, None if none was or it
@@ -164,15 +136,11 @@ class HoverThrustEstimator:
         self._thrust_up = math.nan if thrust is None else thrust * r22
 
     def update(self, estimate: Estimate) -> None:
-        """One state sample (vehicle time, local NED position and velocity, attitude, and the
-        collective of a new output report if one came): fuse the vertical acceleration since the
-        last sample against the thrust reported (else commanded) then."""
+        """One state sample (vehicle time, local NED position and velocity): fuse the vertical
+        acceleration since the last sample against the thrust commanded then."""
         t_s, p = estimate.t_s, self._params
         z_m = estimate.position_ned_m[2]
         vx, vy, vz = estimate.velocity_ned_mps
-        reported = estimate.allocated_thrust
-        if reported is not None:
-            self._allocated, self._allocated_t_s = reported, t_s
         if self._ground_z_m is None:
             self._ground_z_m = z_m
         if self._ground_z_m - z_m > p.in_air_height_m:
@@ -180,10 +148,6 @@ class HoverThrustEstimator:
         last, thrust_up = self._last, self._thrust_up
         self._last = (t_s, vz)
         self._thrust_up = math.nan  # until the controller says what it commands at this sample
-        from_outputs = 0.0 <= t_s - self._allocated_t_s <= p.outputs_timeout_s
-        if from_outputs:
-            _, qx, qy, _ = estimate.attitude_q_wxyz
-            thrust_up = self._allocated * (1.0 - 2.0 * (qx * qx + qy * qy))
         if last is None or not self._in_air or not math.isfinite(thrust_up):
             return
         last_t_s, last_vz = last
@@ -197,24 +161,13 @@ class HoverThrustEstimator:
             self._filtering = True
         self._acc_lpf += alpha * (acc_up - self._acc_lpf)
         self._thrust_lpf += alpha * (thrust_up - self._thrust_lpf)
+        noise_scale = max(abs(vz) - p.vz_threshold_mps + 1.0, math.hypot(vx, vy) - p.vxy_threshold_mps + 1.0, 1.0)
+        self._fuse(self._acc_lpf, self._thrust_lpf, dt_s, noise_scale)
+
+    def _fuse(self, acc_up: float, thrust_up: float, dt_s: float, noise_scale: float) -> None:
+        p = self._params
         step_var = (p.process_noise_per_s * dt_s) ** 2
         self.variance += step_var
-        self._var_growth += step_var
-        fuse_dt_s = dt_s
-        if from_outputs:
-            if reported is None:  # no new report with this sample: predict only, as PX4 does
-                return
-            fuse_dt_s = min(t_s - self._fused_t_s, p.outputs_timeout_s)
-        self._fused_t_s = t_s
-        var_growth, self._var_growth = self._var_growth, 0.0
-        noise_scale = max(abs(vz) - p.vz_threshold_mps + 1.0, math.hypot(vx, vy) - p.vxy_threshold_mps + 1.0, 1.0)
-        self._fuse(self._acc_lpf, self._thrust_lpf, fuse_dt_s, var_growth, noise_scale)
-
-    def _fuse(self, acc_up: float, thrust_up: float, dt_s: float, step_var: float, noise_scale: float) -> None:
-        """PX4's ``fuseAccZ``: ``dt_s`` is the time since the last fusion and ``step_var`` the
-        variance growth since then (the offset bump is 1000 times that); with a fusion per sample,
-        as PX4 fuses, both are the last prediction's."""
-        p = self._params
         g = GRAVITY_MPS2
         hover = self.hover_thrust
         h = -g * thrust_up / (hover * hover)

@@ -61,13 +61,6 @@ PREFLIGHT_STREAM_S = 1.0  # vehicle seconds of setpoints before asking for OFFBO
 PARAM_RETRY_SAMPLES = 25  # ask again for a parameter after this many samples without an answer
 PARAM_TRIES = 4  # then give up: the vehicle does not have it (an older PX4 without PARAM_ERROR)
 ARM_CONFIRM_S = 3.0  # vehicle seconds from the arming ACK to a heartbeat showing it (PX4: 1 Hz)
-# The actuator outputs as collective thrust (SERVO_OUTPUT_RAW, port 0: outputs 1-8), output value of
-# thrust 0 and of full thrust: PX4 SITL's SIH writes PWM 1000-2000 for motor 0..1 and 900 disarmed or
-# stopped (pwm_out_sim's PWMSim.hpp), the built-in vehicle 0-1000 as gz SITL's ESCs (docs/px4.md,
-# "Streams"). Both are linear in thrust, as PX4's THR_MDL_FAC default 0 (motor_params.c).
-PX4_PWM_RANGE = (1000.0, 2000.0)
-BUILTIN_OUTPUT_RANGE = (0.0, 1000.0)
-OUTPUT_RATE_HZ = 10.0  # PX4's MAVLINK_MODE_ONBOARD SERVO_OUTPUT_RAW rate (mavlink_main.cpp), asked of PX4
 # Streams the loop never reads: turned off on the built-in vehicle, where they cost lockstep time on
 # both ends (the ground-station link keeps them all).
 UNREAD_STREAMS = (
@@ -175,7 +168,6 @@ class MissionRunner:
         self._stalled_samples = 0
         self.sample_period_s = 1.0 / mission.rate_hz
         self._last_thrust = 0.0
-        self._last_outputs: mavlink.MAVLink_message | None = None
         self._texts_seen = 0
 
     def go(self) -> None:
@@ -192,13 +184,6 @@ class MissionRunner:
             1e6 / self.mission.rate_hz,
             what="set the LOCAL_POSITION_NED rate",
         )
-        if not self.builtin:  # the built-in vehicle streams it at this rate already
-            yield from self._command(
-                mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
-                mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
-                1e6 / OUTPUT_RATE_HZ,
-                what="set the SERVO_OUTPUT_RAW rate",
-            )
         if self.quiet_streams:
             for message_id in UNREAD_STREAMS:
                 yield from self._command(
@@ -349,7 +334,7 @@ class MissionRunner:
         attitude = link.messages.get("ATTITUDE_QUATERNION")
         q = (attitude.q1, attitude.q2, attitude.q3, attitude.q4) if attitude is not None else (1.0, 0.0, 0.0, 0.0)
         t_vehicle_s = msg.time_boot_ms * 1e-3
-        estimate = Estimate(t_vehicle_s, (msg.x, msg.y, msg.z), (msg.vx, msg.vy, msg.vz), q, self._new_collective())
+        estimate = Estimate(t_vehicle_s, (msg.x, msg.y, msg.z), (msg.vx, msg.vy, msg.vz), q)
         state = self.state
         self._estimate = estimate
         events: list[str] = []
@@ -401,29 +386,6 @@ class MissionRunner:
             self.log.write_row(self._row(msg.time_boot_ms, t_s, reference, estimate, setpoint, ";".join(events)))
         if self.view is not None:
             self.view(self, estimate, reference, setpoint)
-
-    def _new_collective(self) -> float | None:
-        """The collective thrust of a SERVO_OUTPUT_RAW new since the last sample, None if none
-        came or the vehicle's motors are not known (yet) or not all in port 0."""
-        outputs = self.link.messages.get("SERVO_OUTPUT_RAW")
-        if outputs is None or outputs is self._last_outputs:
-            return None
-        self._last_outputs = outputs
-        motors = self.vehicle.motors if self.vehicle is not None else None
-        if outputs.port != 0 or motors is None or not 0 < motors <= 8:
-            return None
-        raw = (
-            outputs.servo1_raw,
-            outputs.servo2_raw,
-            outputs.servo3_raw,
-            outputs.servo4_raw,
-            outputs.servo5_raw,
-            outputs.servo6_raw,
-            outputs.servo7_raw,
-            outputs.servo8_raw,
-        )
-        zero, full = BUILTIN_OUTPUT_RANGE if self.builtin else PX4_PWM_RANGE
-        return collective_thrust(raw[:motors], zero, full)
 
     def _begin(self, estimate: Estimate) -> None:
         assert self.controller is not None  # the checklist makes it first
@@ -634,10 +596,3 @@ def _triple(values: Vector3 | None) -> list[float | None]:
 def _level_q(yaw_rad: float) -> tuple[float, float, float, float]:
     half = 0.5 * yaw_rad
     return (math.cos(half), 0.0, 0.0, math.sin(half))
-
-
-def collective_thrust(outputs: tuple[int, ...], zero: float, full: float) -> float:
-    """The collective thrust (normalised, 0..1) of actuator outputs linear in thrust: the mean of
-    each output mapped from [zero, full] to [0, 1], clipped (a disarmed or stopped motor is 0)."""
-    span = full - zero
-    return sum(min(max((raw - zero) / span, 0.0), 1.0) for raw in outputs) / len(outputs)
