@@ -3,7 +3,9 @@
 The plant is a vehicle in vertical flight: a_up = g·T·r22/T_true − g with a 50 ms first-order
 motor lag and a small velocity noise on the 50 Hz samples (seeded), flown by a PD on the height
 that maps its acceleration to thrust with the *estimated* hover thrust, as the attitude controllers
-do. The advertised hover thrust is 30 % off; the estimate must find the true one. ~1 s.
+do. The advertised hover thrust is 30 % off; the estimate must find the true one. Optionally the
+autopilot delivers only a fraction of the commanded thrust (an allocator that still counts a dead
+rotor, desaturating). ~1 s.
 """
 
 from __future__ import annotations
@@ -35,8 +37,10 @@ def fly(
     true_hover: float = TRUE_HOVER,
     seed: int = 1,
     roll_rad: float = 0.0,
+    delivered_fraction: float = 1.0,
 ) -> list[tuple[float, float, float]]:
-    """Fly the plant (module docstring); returns (t_s, height_m, estimate) per sample."""
+    """Fly the plant (module docstring); returns (t_s, height_m, estimate) per sample. The
+    autopilot delivers ``delivered_fraction`` of the commanded thrust."""
     rng = np.random.default_rng(seed)
     dt = 1.0 / RATE_HZ
     substeps = 10
@@ -56,7 +60,7 @@ def fly(
         thrust = min(max(hover * (1.0 + a_wanted / GRAVITY_MPS2) / r22, 0.0), 1.0)
         estimator.set_commanded_thrust(thrust, attitude)
         for _ in range(substeps):
-            thrust_actual += (thrust - thrust_actual) * h / 0.05
+            thrust_actual += (delivered_fraction * thrust - thrust_actual) * h / 0.05
             acc = GRAVITY_MPS2 * thrust_actual * r22 / true_hover - GRAVITY_MPS2
             if z <= 0.0 and acc < 0.0:
                 acc, v = 0.0, 0.0  # on the ground
@@ -114,6 +118,17 @@ def test_a_fault_without_thrust_skips_the_next_measurement():
     estimator.set_commanded_thrust(None, LEVEL)
     estimator.update(Estimate(6.0, (0.0, 0.0, -3.0), (0.0, 0.0, -50.0)))  # absurd, but no thrust known
     assert estimator.hover_thrust == learnt
+
+
+def test_behind_a_lossy_allocator_the_estimate_learns_the_commanded_hover_thrust():
+    """The autopilot delivers 60 % of what is commanded: the estimate is the commanded thrust that
+    holds the vehicle (0.25/0.6 = 0.417), which is what the mapping needs, so a PD without an
+    integral still holds the height. (The thrust delivered, what actuator outputs would show, has
+    its hover value at 0.25 whatever the allocator does: docs/gains.md, "What else was tried".)"""
+    estimator = HoverThrustEstimator(0.3)  # range 0.1..0.5: 0.417 is inside
+    trace = fly(estimator, 20.0, delivered_fraction=0.6)
+    assert estimator.hover_thrust == pytest.approx(TRUE_HOVER / 0.6, abs=0.005)
+    assert trace[-1][1] == pytest.approx(3.0, abs=0.05)
 
 
 @pytest.mark.parametrize("controller_class", [AnnPdController, PidPosController])

@@ -13,6 +13,14 @@ previous sample projected on the vertical with the attitude measured then, and T
 Measurement: a_up from the difference of successive velocity estimates (LOCAL_POSITION_NED),
 low-passed at ``accel_lowpass_hz`` together with T_up, so that both see the same delay.
 
+Why the commanded thrust: PX4 fuses the thrust its allocator produced
+(``MulticopterHoverThrustEstimator.cpp``), which a client cannot see. The actuator outputs
+(SERVO_OUTPUT_RAW) are not that thrust: a stopped motor reads zero there, while PX4's allocator,
+not told of the failure, still counts it at its setpoint (``ControlAllocator.cpp``). Their
+collective is the thrust delivered, whose hover value a rotor failure does not change, while the
+mapping's command still goes through that allocator; fusing it was measured worse in every
+rotor-failure flight (docs/gains.md, "What else was tried").
+
 Filter, per sample of period dt: the state variance grows by process_noise²·dt² (PX4's form);
 the innovation ν = a_up − (g·T_up/T_h − g) with H = −g·T_up/T_h² and S = H²·P + R; a sample is
 fused when ν²/(gate²·S) < 1, else (and if the low-passed signed test ratio shows a persistent
