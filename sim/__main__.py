@@ -3,7 +3,9 @@
 Prints one "listening" line to stdout, then only errors; SIGINT or SIGTERM stops it with exit
 status 0 and the endpoint's counters on stderr. With ``--exit-with-parent`` it also stops, with
 status 0, once the process that started it has gone and the vehicle is disarmed: an orphaned
-vehicle flies on (its offboard-loss failsafe lands it) rather than vanishing in the air.
+vehicle flies on (its offboard-loss failsafe lands it) rather than vanishing in the air. With
+``--args-on-stdin`` it loads its modules first and then reads the rest of its command line from
+standard input, so that a client can start it before it knows the mission.
 """
 
 from __future__ import annotations
@@ -17,7 +19,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
 import gc
+import json
 import signal
+import stat
 import sys
 import time
 from collections.abc import Sequence
@@ -170,7 +174,64 @@ def build_parser() -> argparse.ArgumentParser:
         help="when the process that started the vehicle has gone, fly on until "
         "disarmed (the failsafe lands it), then exit 0",
     )
+    parser.add_argument(
+        "--log-file",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="append standard error to FILE, beginning with what it held so far when it is a regular file",
+    )
+    parser.add_argument(
+        "--args-on-stdin",
+        action="store_true",
+        help="load, then read the rest of the command line from standard input: one line, a JSON array "
+        "of strings (end of input first: exit 0 at once)",
+    )
     return parser
+
+
+def read_stdin_args(parser: argparse.ArgumentParser) -> list[str] | None:
+    """``--args-on-stdin``: the rest of the command line, one JSON line on stdin (None: end of input,
+    the client went on without the vehicle). A line that is not a JSON array of strings is a usage
+    error (argparse's exit status 2)."""
+    line = sys.stdin.readline()
+    if not line:
+        return None
+    try:
+        more = json.loads(line)
+    except ValueError:
+        more = None
+    if not isinstance(more, list) or not all(isinstance(arg, str) for arg in more):
+        parser.error(f"--args-on-stdin: expected one line with a JSON array of strings, got {line.strip()[:80]!r}")
+    return more
+
+
+def _log_file_in(args: list[str]) -> Path | None:
+    """The ``--log-file`` among ``args``, read before the rest so that their errors reach that log."""
+    only_log_file = argparse.ArgumentParser(add_help=False)
+    only_log_file.add_argument("--log-file", type=Path, default=None)
+    log_file: Path | None = only_log_file.parse_known_args(args)[0].log_file
+    return log_file
+
+
+def redirect_stderr(path: Path) -> None:
+    """Send standard error (the process's fd 2) to ``path``, appended. What a regular-file stderr
+    already holds (a vehicle started with ``--args-on-stdin`` writes its start-up warnings there
+    before it knows its log) is copied there first.
+
+    Raises OSError when ``path`` cannot be opened."""
+    log_fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+    sys.stderr.flush()
+    try:
+        if stat.S_ISREG(os.fstat(2).st_mode):
+            offset = 0
+            while chunk := os.pread(2, 1 << 16, offset):
+                os.write(log_fd, chunk)
+                offset += len(chunk)
+    except OSError:
+        pass  # not readable (opened write-only): nothing to carry over
+    os.dup2(log_fd, 2)
+    os.close(log_fd)
 
 
 def link_configs(args: argparse.Namespace) -> tuple[LinkConfig, LinkConfig]:
@@ -241,7 +302,24 @@ def boot_params(assignments: Sequence[str]) -> dict[str, float]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the vehicle until SIGINT/SIGTERM; returns the exit status (0; 2 for bad input)."""
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    log_file = args.log_file
+    more: list[str] = []
+    if args.args_on_stdin:
+        stdin_args = read_stdin_args(parser)
+        if stdin_args is None:
+            return 0
+        more = stdin_args
+        log_file = _log_file_in(more) or log_file
+    if log_file is not None:
+        try:
+            redirect_stderr(log_file)
+        except OSError as exc:
+            print(f"sim: --log-file {log_file}: {exc.strerror}", file=sys.stderr)
+            return 2
+    if more:
+        args = parser.parse_args(more, namespace=args)  # after the redirection: its errors reach the log
     try:
         params = boot_params(args.param)
         signing_key = None if args.signing_key is None else load_key(args.signing_key)

@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import json
+import os
 import signal
 import struct
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
-from support_vehicle import mavlink_client, say_hello, start_vehicle, wait_message
+from conftest import free_udp_ports
+from support_vehicle import LISTENING_RE, mavlink_client, say_hello, start_vehicle, wait_message
 
 from sim.__main__ import build_parser, link_configs
 
@@ -67,6 +71,9 @@ def test_help_documents_every_option():
         "--no-noise",
         "--signing-key",
         "--param",
+        "--exit-with-parent",
+        "--log-file",
+        "--args-on-stdin",
     ):
         assert option in out.stdout
 
@@ -134,3 +141,68 @@ def test_a_bad_boot_parameter_is_one_line_and_exit_2(assignment, reason):
     )
     assert out.returncode == 2 and out.stdout == ""
     assert out.stderr == f"sim: --param {assignment}: {reason}\n"
+
+
+def _waiting_vehicle(stderr) -> subprocess.Popen:
+    """``python -m sim --args-on-stdin``, as ``annpd`` preloads it."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "sim", "--args-on-stdin"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=stderr,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
+
+
+def test_a_waiting_vehicle_that_gets_no_command_line_exits_0_quietly():
+    vehicle = _waiting_vehicle(subprocess.PIPE)
+    out, err = vehicle.communicate(b"", timeout=60)
+    assert (vehicle.returncode, out, err) == (0, b"", b"")
+
+
+def test_a_waiting_vehicle_runs_the_command_line_it_reads_and_logs_what_it_said_before(tmp_path):
+    """The command line comes as one JSON line; --log-file then receives both what the vehicle had
+    written to its regular-file stderr while it loaded and everything after."""
+    log_file = tmp_path / "vehicle.log"
+    offboard_port, offboard_local_port, gcs_port, gcs_local_port = free_udp_ports(4)
+    args = ["--speed", "max", "--offboard-port", str(offboard_port), "--offboard-local-port", str(offboard_local_port)]
+    args += ["--gcs-port", str(gcs_port), "--gcs-local-port", str(gcs_local_port), "--seed", "3"]
+    args += ["--log-file", str(log_file)]
+    with tempfile.TemporaryFile() as stderr:
+        stderr.write(b"written before the command line\n")  # stands for a start-up warning
+        stderr.flush()
+        vehicle = _waiting_vehicle(stderr)
+        try:
+            vehicle.stdin.write(json.dumps(args).encode() + b"\n")
+            vehicle.stdin.close()
+            line = vehicle.stdout.readline().decode().rstrip("\n")
+            match = LISTENING_RE.match(line)
+            assert match is not None, line
+            assert (int(match[1]), int(match[2])) == (offboard_local_port, offboard_port)
+            vehicle.send_signal(signal.SIGINT)
+            assert vehicle.wait(10.0) == 0
+        finally:
+            vehicle.kill()
+            vehicle.wait()
+    logged = log_file.read_text().splitlines()
+    assert logged[0] == "written before the command line"
+    assert logged[-1].startswith("sim: stopped at vehicle t=")
+
+
+@pytest.mark.parametrize(
+    ("line", "reason"),
+    [
+        (b"--speed max\n", "expected one line with a JSON array of strings"),
+        (b'{"speed": "max"}\n', "expected one line with a JSON array of strings"),
+        (b'["--mass-kg", "-1"]\n', "--mass-kg"),
+    ],
+)
+def test_a_bad_command_line_on_stdin_is_a_usage_error(tmp_path, line, reason):
+    log_file = tmp_path / "vehicle.log"
+    if b"--mass-kg" in line:  # its error goes to the log it names
+        line = json.dumps([*json.loads(line), "--log-file", str(log_file)]).encode() + b"\n"
+    vehicle = _waiting_vehicle(subprocess.PIPE)
+    out, err = vehicle.communicate(line, timeout=60)
+    said = log_file.read_text() if log_file.exists() else err.decode()
+    assert vehicle.returncode == 2 and out == b""
+    assert reason in said.strip().splitlines()[-1]
