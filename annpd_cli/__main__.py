@@ -1,5 +1,5 @@
 """``python -m annpd_cli`` = the ``annpd`` command."""
 
-from .cli import main
+from .entry import main
 
 main()

@@ -2,11 +2,19 @@
 
 ``annpd_cli`` never imports ``sim``; it only runs it, the way a user runs PX4 SITL. The vehicle
 announces its ports on one stdout line (docs/contracts.md §2), which is read here.
+
+Its start-up (Python, numpy, pymavlink: about 0.25 s) can run before its command line is known:
+:func:`preload` starts ``python -m sim --args-on-stdin`` and the next :meth:`BuiltinVehicle.spawn`
+in this process hands that process its command line instead of starting a new one. The ``annpd``
+entry point preloads when the command flies the built-in vehicle, so that the vehicle loads while
+annpd loads and reads the mission.
 """
 
 from __future__ import annotations
 
+import atexit
 import errno
+import json
 import os
 import re
 import select
@@ -14,10 +22,12 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
-from contextlib import nullcontext
+from contextlib import nullcontext, suppress
 from dataclasses import dataclass
 from pathlib import Path
+from typing import IO
 
 # PX4 SITL's ports for instance N (ROMFS/px4fmu_common/init.d-posix/px4-rc.mavlink); instances
 # above 9 would collide with the ground-station port 14550, as in PX4, so we stop at 9.
@@ -77,6 +87,80 @@ def candidate_instances(requested: int | None) -> list[int | None]:
     return [requested]
 
 
+def _vehicle_environment() -> dict[str, str]:
+    """The vehicle's environment: ours, with its "listening" line unbuffered."""
+    return dict(os.environ, PYTHONUNBUFFERED="1")
+
+
+class PreloadedVehicle:
+    """A ``python -m sim --args-on-stdin`` process: it loads its modules, then waits for its command
+    line on stdin. Its stderr goes to an unlinked temporary file until then; the vehicle copies that
+    into its log (``--log-file``) once it has its command line."""
+
+    def __init__(self) -> None:
+        # Held until launch(); closed there or in discard() (not a with-block: it outlives __init__).
+        self._stderr: IO[bytes] | None = tempfile.TemporaryFile()  # noqa: SIM115
+        # Its own process group, as in BuiltinVehicle.spawn: a Ctrl-C reaches annpd, which lands first.
+        self.process: subprocess.Popen[bytes] = subprocess.Popen(
+            [sys.executable, "-m", "sim", "--args-on-stdin"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=self._stderr,
+            env=_vehicle_environment(),
+            start_new_session=True,
+        )
+
+    def launch(self, args: list[str]) -> subprocess.Popen[bytes] | None:
+        """Hand the process its command line (``python -m sim`` arguments); returns it, or None when it
+        has already ended (a broken install: a fresh start then reports why)."""
+        stdin = self.process.stdin
+        assert stdin is not None  # stdin=PIPE
+        try:
+            stdin.write(json.dumps(args).encode() + b"\n")
+            stdin.close()
+        except OSError:  # BrokenPipeError: it exited while loading
+            self.discard()
+            return None
+        self._close_stderr()
+        return self.process
+
+    def discard(self) -> None:
+        """Unused: end of input makes it exit 0 as soon as it has loaded (nobody waits for that)."""
+        if self.process.stdin is not None and not self.process.stdin.closed:
+            with suppress(OSError):
+                self.process.stdin.close()
+        self._close_stderr()
+
+    def _close_stderr(self) -> None:
+        if self._stderr is not None:
+            self._stderr.close()  # the vehicle keeps its own descriptor
+            self._stderr = None
+
+
+_preloaded: PreloadedVehicle | None = None
+
+
+def preload() -> None:
+    """Start a vehicle process now for the next :meth:`BuiltinVehicle.spawn` in this process to take;
+    one that nothing takes exits when this process does."""
+    global _preloaded
+    if _preloaded is None:
+        _preloaded = PreloadedVehicle()
+        atexit.register(_discard_preloaded)
+
+
+def _take_preloaded() -> PreloadedVehicle | None:
+    global _preloaded
+    preloaded, _preloaded = _preloaded, None
+    return preloaded
+
+
+def _discard_preloaded() -> None:
+    preloaded = _take_preloaded()
+    if preloaded is not None:
+        preloaded.discard()
+
+
 class BuiltinVehicle:
     """The built-in vehicle as a child process: ``start()``, then ``stop()`` whatever happened.
 
@@ -118,10 +202,17 @@ class BuiltinVehicle:
         self._deadline_s = 0.0  # wall clock (monotonic) by which the spawned vehicle must be listening
 
     def spawn(self) -> None:
-        """Start the process; :meth:`wait_until_listening` then waits for it to be ready, so that
-        the caller can get on with its own start-up meanwhile (the vehicle's takes a few tenths of a
-        second: Python, numpy, pymavlink)."""
-        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        """Start the process (or hand a preloaded one its command line, see :func:`preload`);
+        :meth:`wait_until_listening` then waits for it to be ready, so that the caller can get on with
+        its own start-up meanwhile (the vehicle's takes a few tenths of a second: Python, numpy,
+        pymavlink)."""
+        self._deadline_s = time.monotonic() + self.START_TIMEOUT_S
+        preloaded = _take_preloaded()
+        if preloaded is not None:
+            log_args = ["--log-file", os.path.abspath(self.log_path)] if self.log_path else []
+            self.process = preloaded.launch(self.args[3:] + log_args)
+            if self.process is not None:
+                return
         # The child keeps its own copy of the log file's descriptor; ours closes once it has started.
         with open(self.log_path, "wb") if self.log_path else nullcontext(subprocess.DEVNULL) as stderr:
             # Its own process group: a Ctrl-C in the terminal reaches annpd, which lands and then stops it.
@@ -130,10 +221,9 @@ class BuiltinVehicle:
                 stdout=subprocess.PIPE,
                 stderr=stderr,
                 stdin=subprocess.DEVNULL,
-                env=env,
+                env=_vehicle_environment(),
                 start_new_session=True,
             )
-        self._deadline_s = time.monotonic() + self.START_TIMEOUT_S
 
     def wait_until_listening(self) -> VehicleEndpoints:
         """Wait for the spawned vehicle's "listening" line (within START_TIMEOUT_S of :meth:`spawn`).
