@@ -117,7 +117,13 @@ def ground_level_m(rows: FlightRows) -> float:
     take-off point on a real field shifts it.
     """
     before = ~(rows["t_s"] >= 0.0) & np.isfinite(rows["est_z_m"])
-    return float(-np.median(rows["est_z_m"][before])) if before.any() else 0.0
+    if not before.any():
+        return 0.0
+    # np.median's value, without its NaN check (which loads numpy.ma: 20 ms at the end of every flight).
+    ordered = np.sort(rows["est_z_m"][before])
+    middle = ordered.size // 2
+    median = ordered[middle] if ordered.size % 2 else (ordered[middle - 1] + ordered[middle]) / 2.0
+    return float(-median)
 
 
 def height_above_ground_m(rows: FlightRows) -> np.ndarray:

@@ -240,7 +240,8 @@ def _phases(
     phase = rows["phase"][mission_rows]
     t_s = rows["t_s"]
     result = []
-    for number in np.unique(phase[phase >= 1]):
+    # Not np.unique: it loads numpy.ma (20 ms at the end of every flight) to ask whether the array is masked.
+    for number in sorted(set(phase[phase >= 1].tolist())):
         in_phase = mission_rows[phase == number]
         after = mission_rows[mission_rows > in_phase[-1]]
         plan = planned[number - 1] if number <= len(planned) else {}
