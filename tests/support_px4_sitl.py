@@ -26,7 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from support_vehicle import stop_process
+from annpd_cli.flight.processes import stop_process
 
 REPO = Path(__file__).resolve().parent.parent
 AIRFRAME = "10044_sihsim_hex"
@@ -140,7 +140,7 @@ def _boot_px4(px4_dir: Path, workdir: Path, instance: int, params: dict[str, str
 
 
 def _stop(process: subprocess.Popen) -> None:
-    stop_process(process, STOP_TIMEOUT_S)
+    stop_process(process, grace_s=STOP_TIMEOUT_S)
 
 
 def _main() -> None:

@@ -24,7 +24,6 @@ from __future__ import annotations
 import os
 import re
 import selectors
-import signal
 import struct
 import subprocess
 import sys
@@ -36,6 +35,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from conftest import free_udp_ports
+
+from annpd_cli.flight.processes import stop_process
 
 # mavutil picks its dialect module (v1 or v2 framing on send) by this, when it is imported.
 os.environ["MAVLINK20"] = "1"
@@ -63,17 +64,6 @@ class VehicleProcess:
     speed: str  #: the speed it runs at ("1", "max", ...)
     returncode: int | None = None  #: exit status, once stopped
     stderr_text: str = field(default="")  #: its stderr (errors, the counters line), once stopped
-
-
-def stop_process(process: subprocess.Popen, timeout_s: float = STOP_TIMEOUT_S) -> None:
-    """SIGTERM, then SIGKILL if ``process`` has not stopped within ``timeout_s``."""
-    if process.poll() is None:
-        process.send_signal(signal.SIGTERM)
-        try:
-            process.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
 
 
 def _read_listening_line(process: subprocess.Popen, timeout_s: float) -> str:
@@ -124,7 +114,7 @@ def start_vehicle(*extra_args: str, speed: str = "max") -> Iterator[VehicleProce
             )
             yield vehicle
         finally:
-            stop_process(process)
+            stop_process(process, grace_s=STOP_TIMEOUT_S)
             process.stdout.close()
             stderr_file.seek(0)
             stderr_text = stderr_file.read()

@@ -29,6 +29,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
 
+from annpd_cli.flight.processes import stop_process
+
 # PX4 SITL's ports for instance N (ROMFS/px4fmu_common/init.d-posix/px4-rc.mavlink); instances
 # above 9 would collide with the ground-station port 14550, as in PX4, so we stop at 9.
 OFFBOARD_REMOTE_BASE = 14540
@@ -283,12 +285,5 @@ class BuiltinVehicle:
             self.process.send_signal(signal.SIGTERM)
 
     def stop(self, timeout_s: float = 5.0) -> int | None:
-        """SIGTERM, then SIGKILL after ``timeout_s``; returns the exit status."""
-        if self.process is None or self.process.poll() is not None:
-            return None if self.process is None else self.process.returncode
-        self.terminate()
-        try:
-            return self.process.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            return self.process.wait()
+        """SIGTERM, then SIGKILL after ``timeout_s``; returns the exit status (None if never spawned)."""
+        return None if self.process is None else stop_process(self.process, signal.SIGTERM, timeout_s)

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from annpd_cli.flight.processes import stop_process
+
 
 @dataclass(frozen=True, slots=True)
 class FlightJob:
@@ -120,24 +122,12 @@ def run_flight_job(job: FlightJob, cancel: threading.Event | None = None) -> Fli
                     elif cancelled_at is not None and time.monotonic() - cancelled_at > CANCEL_GRACE_S:
                         process.kill()
         except BaseException:
-            _stop(process)
+            stop_process(process, signal.SIGINT, CANCEL_GRACE_S)
             raise
     error = None
     if process.returncode != 0:
         error = (stderr.strip().splitlines() or [f"exit status {process.returncode}"])[-1]
     return FlightResult(job, _last_json_object(stdout), _newest_log_dir(job.log_root), error, process.returncode)
-
-
-def _stop(process: subprocess.Popen[str]) -> None:
-    """SIGINT, then SIGKILL if the flight has not ended within ``CANCEL_GRACE_S``."""
-    if process.poll() is not None:
-        return
-    process.send_signal(signal.SIGINT)
-    try:
-        process.wait(CANCEL_GRACE_S)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.wait()
 
 
 def run_flight_jobs(
