@@ -12,12 +12,12 @@ use, so that writing a log during a flight does not wait for it.
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING
 
 from annpd_cli.flightlog.columns import FLIGHT_CSV_COLUMNS
 from annpd_cli.flightlog.tlog import TlogWriter
 from annpd_cli.flightlog.writer import FlightLog
+from annpd_cli.lazy_imports import import_on_first_use
 
 if TYPE_CHECKING:
     from annpd_cli.flightlog.metrics import MetricsParams, tracking_metrics
@@ -46,10 +46,4 @@ __all__ = [
     "tracking_metrics",
 ]
 
-
-def __getattr__(name: str) -> object:
-    """The readers and metrics, imported when first asked for (PEP 562)."""
-    module = _ON_FIRST_USE.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
+__getattr__ = import_on_first_use(__name__, _ON_FIRST_USE)

@@ -4,8 +4,9 @@ The link imports pymavlink's MAVLink 2 dialect (``pymavlink.dialects.v20.common`
 frames everything it sends as MAVLink 2 whatever the ``MAVLINK20`` environment variable says.
 """
 
-import importlib
 from typing import TYPE_CHECKING
+
+from annpd_cli.lazy_imports import import_on_first_use
 
 from .errors import HeartbeatLost, LinkError, LinkTimeout
 from .signing import SigningKeyError, load_signing_key
@@ -65,10 +66,4 @@ __all__ = [
     "result_name",
 ]
 
-
-def __getattr__(name: str) -> object:
-    """The link and what needs pymavlink, imported when first asked for (PEP 562)."""
-    module = _ON_FIRST_USE.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
+__getattr__ = import_on_first_use(__name__, _ON_FIRST_USE)

@@ -5,23 +5,19 @@
 own (``annpd_cli.flightlog.metrics``), re-exported: reports depend on logs, never the reverse.
 """
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 from annpd_cli.flightlog.metrics import tracking_metrics
+from annpd_cli.lazy_imports import import_on_first_use
 from annpd_cli.report.flights import CONTROLLER_NAMES, LoadedFlight, controller_label, load_flights
 from annpd_cli.report.tables import default_report_dir, report, summary_table
 
+if TYPE_CHECKING:
+    from annpd_cli.report.figures import FIGURE_FILES, write_figures
+
 # The figures pull in matplotlib (about a second to import): loaded on first use only, so that
 # ``annpd fly`` printing its table does not pay for plots it does not draw.
-_LAZY = {"FIGURE_FILES", "write_figures"}
-
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        from annpd_cli.report import figures
-
-        return getattr(figures, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = import_on_first_use(__name__, {"FIGURE_FILES": "figures", "write_figures": "figures"})
 
 
 __all__ = [
