@@ -38,6 +38,8 @@ OFFBOARD_LOCAL_BASE = 14580
 GCS_LOCAL_BASE = 18570
 MAX_INSTANCE = 9
 
+SIM_COMMAND = [sys.executable, "-m", "sim"]  # the built-in vehicle's program; its arguments follow
+
 _LISTENING = re.compile(
     r"offboard udp [\d.]+:(?P<off_local>\d+) -> [\d.]+:(?P<off_remote>\d+), "
     r"gcs udp [\d.]+:(?P<gcs_local>\d+) -> [\d.]+:(?P<gcs_remote>\d+), sysid (?P<sysid>\d+)"
@@ -104,7 +106,7 @@ class PreloadedVehicle:
         self._stderr: IO[bytes] | None = tempfile.TemporaryFile()  # noqa: SIM115
         # Its own process group, as in BuiltinVehicle.spawn: a Ctrl-C reaches annpd, which lands first.
         self.process: subprocess.Popen[bytes] = subprocess.Popen(
-            [sys.executable, "-m", "sim", "--args-on-stdin"],
+            [*SIM_COMMAND, "--args-on-stdin"],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=self._stderr,
@@ -187,10 +189,7 @@ class BuiltinVehicle:
             else ["--offboard-local-port", "0", "--gcs-local-port", "0"]
         )
         # --exit-with-parent: if annpd dies (kill -9), the vehicle's own failsafe lands it and then it exits.
-        self.args = [
-            sys.executable,
-            "-m",
-            "sim",
+        self.sim_args = [
             *placement,
             "--offboard-port",
             str(client_port),
@@ -212,14 +211,14 @@ class BuiltinVehicle:
         preloaded = _take_preloaded()
         if preloaded is not None:
             log_args = ["--log-file", os.path.abspath(self.log_path)] if self.log_path else []
-            self.process = preloaded.launch(self.args[3:] + log_args)
+            self.process = preloaded.launch(self.sim_args + log_args)
             if self.process is not None:
                 return
         # The child keeps its own copy of the log file's descriptor; ours closes once it has started.
         with open(self.log_path, "wb") if self.log_path else nullcontext(subprocess.DEVNULL) as stderr:
             # Its own process group: a Ctrl-C in the terminal reaches annpd, which lands and then stops it.
             self.process = subprocess.Popen(
-                self.args,
+                [*SIM_COMMAND, *self.sim_args],
                 stdout=subprocess.PIPE,
                 stderr=stderr,
                 stdin=subprocess.DEVNULL,
