@@ -136,7 +136,7 @@ class SlidingModeANN:
         """The output weights w (n_hidden,), m/s²; a read-only copy."""
         import numpy as np  # here, not at the top: see the module docstring
 
-        w = np.array(self._w) + self._w_shift
+        w: np.ndarray = np.array(self._w) + self._w_shift  # numpy types the sum as Any
         w.flags.writeable = False
         return w
 

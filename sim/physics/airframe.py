@@ -127,7 +127,8 @@ def allocation_pinv_flu(params: AirframeParams) -> np.ndarray:
         [1 / kf, r3 / kfl, -1 / kfl, 1 / kt],
         [1 / kf, r3 / kfl, -1 / kfl, -1 / kt],
     ]
-    return np.array(rows) / 6.0
+    pinv: np.ndarray = np.array(rows) / 6.0  # numpy types the quotient as Any
+    return pinv
 
 
 # FRD wrench [T (up, N), τx, τy, τz] = FLU_TO_FRD · [T, τ_p, τ_q, τ_r]: x is shared, y and z flip.
