@@ -7,17 +7,21 @@ mypyc keeps every floating-point operation and its order, and ``-ffp-contract=of
 compiler from fusing multiply-adds on machines that have them.
 
 Two groups, one per package, since ``annpd_cli`` and ``sim`` never import each other. Beside each
-package's compiled modules the build writes ``<package>/_compiled.py`` (untracked), which at import
-checks that the sources are still the ones compiled: after an edit the whole group runs from its
-source, with a one-line warning, until the next install compiles it again. ``ANNPD_PURE_PYTHON=1``
+package the build writes ``<package>/_compiled.py`` (untracked): whether it compiled the group and,
+if not, why. At import it checks that the sources are still the ones compiled: after an edit the
+whole group runs from its source until the next install compiles it again. ``ANNPD_PURE_PYTHON=1``
 at run time does the same on purpose; ``ANNPD_NO_COMPILE=1`` at install skips the compiler. A
-compiler failure installs the Python source with a warning (the test suite then fails on it).
+failed compile installs the Python source: ``pip install -q`` hides what the build says, so
+``annpd`` says it when it runs (``annpd_cli/core.py``), and the test suite fails on it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import io
 import os
+import secrets
 import sys
 from pathlib import Path
 
@@ -25,6 +29,8 @@ from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 
 ROOT = Path(__file__).resolve().parent
+#: This build's id in the packages' build records (what annpd has already warned about).
+_BUILD_ID = secrets.token_hex(8)
 #: setup.py commands that build extensions (the others only want metadata).
 BUILD_COMMANDS = ("build", "build_ext", "bdist_wheel", "editable_wheel", "develop", "install")
 
@@ -87,23 +93,31 @@ COMPILED_GROUPS: dict[str, list[str]] = {
     ],
 }
 
-_GUARD = '''"""Written by setup.py when it compiled this package's core with mypyc; not tracked by git.
+_GUARD = '''"""Written by setup.py when it built this package; not tracked by git.
 
+``COMPILED`` says whether the build compiled the group's core with mypyc (``REASON``: why not).
 A compiled module shadows its source, so after an edit of a source it would silently run the old
 code: :func:`install` compares the sources with those compiled and, if any differs (or
 ANNPD_PURE_PYTHON=1 is set), loads every module of the group from its source instead. mypyc links
 the modules of a group to each other directly, so a group is compiled or pure as a whole.
+``source_reason`` then says why the source runs ("" while the compiled modules do).
 """
 
 import hashlib
 import importlib.util
 import os
+import secrets
 import sys
 from pathlib import Path
 
 GROUP = {group!r}
+COMPILED = {compiled!r}
+REASON = {reason!r}
+#: Unique to this build: what a warning about it was already given for.
+BUILD_ID = {build_id!r}
 #: Module name -> SHA-256 of the source that was compiled.
 SOURCES = {sources!r}
+source_reason = REASON
 
 
 class _SourceFinder:
@@ -120,21 +134,22 @@ class _SourceFinder:
 
 def install() -> None:
     """Use the sources instead of the compiled modules when they differ or ANNPD_PURE_PYTHON=1."""
+    global source_reason
+    if not COMPILED:
+        return
     root = Path(__file__).resolve().parent.parent
-    pure = os.environ.get("ANNPD_PURE_PYTHON") == "1"
     changed = [
         name
         for name, digest in SOURCES.items()
         if hashlib.sha256((root / (name.replace(".", "/") + ".py")).read_bytes()).hexdigest() != digest
     ]
-    if changed and not pure:
-        print(
-            f"{{GROUP}}: {{changed[0]}} changed since it was compiled: running the Python source of "
-            "the core (pip install -e . compiles it again)",
-            file=sys.stderr,
-        )
-    if changed or pure:
-        sys.meta_path.insert(0, _SourceFinder(root))
+    if os.environ.get("ANNPD_PURE_PYTHON") == "1":
+        source_reason = "ANNPD_PURE_PYTHON=1 is set"
+    elif changed:
+        source_reason = f"{{changed[0]}} changed since it was compiled"
+    else:
+        return
+    sys.meta_path.insert(0, _SourceFinder(root))
 '''
 
 
@@ -142,19 +157,32 @@ def _module_name(path: str) -> str:
     return path.removesuffix(".py").replace("/", ".")
 
 
-def _write_guard(package_dir: Path, paths: list[str]) -> None:
-    sources = {_module_name(p): hashlib.sha256((ROOT / p).read_bytes()).hexdigest() for p in paths}
-    (package_dir / "_compiled.py").write_text(_GUARD.format(group=package_dir.name, sources=sources))
+def _write_guard(package_dir: Path, paths: list[str], reason: str = "") -> None:
+    """The build's record beside the package: compiled (``reason`` empty), or why not."""
+    sources = {} if reason else {_module_name(p): hashlib.sha256((ROOT / p).read_bytes()).hexdigest() for p in paths}
+    guard = _GUARD.format(
+        group=package_dir.name, compiled=not reason, reason=reason, build_id=_BUILD_ID, sources=sources
+    )
+    (package_dir / "_compiled.py").write_text(guard)
 
 
-def _remove_previous_build() -> None:
-    """Drop the guards and in-place extensions of an earlier build (the packages have no other
-    extensions), so that none outlives its source or a module taken off the list."""
+def _install_source(reason: str, target: Path = ROOT) -> None:
+    """Record in each package under ``target`` that its Python source is installed, and why. The
+    build backend's output is hidden by ``pip install -q``, so ``annpd`` itself says it when it runs
+    (annpd_cli/core.py): this line is for ``pip install -v``."""
+    print(f"annpd: {reason}: installing the Python source of the core (slower)", file=sys.stderr)
+    for package, paths in COMPILED_GROUPS.items():
+        _write_guard(target / package, paths, reason)
+
+
+def _remove_previous_build(root: Path = ROOT) -> None:
+    """Drop the guards and extensions of an earlier (or a failed) build under ``root`` (the packages
+    have no other extensions), so that none outlives its source or a module taken off the list."""
     for package in COMPILED_GROUPS:
-        (ROOT / package / "_compiled.py").unlink(missing_ok=True)
-        for extension in (ROOT / package).rglob("*.so"):
+        (root / package / "_compiled.py").unlink(missing_ok=True)
+        for extension in (root / package).rglob("*.so"):
             extension.unlink()
-        for library in ROOT.glob(f"{package}_core__mypyc.*.so"):
+        for library in root.glob(f"{package}_core__mypyc.*.so"):
             library.unlink()
 
 
@@ -162,13 +190,13 @@ class BuildCompiledCore(build_ext):
     """build_ext, then the guard beside each compiled package (in place for editable installs)."""
 
     def run(self) -> None:
+        target = ROOT if self.inplace else Path(self.build_lib)
         try:
             super().run()
         except Exception as exc:  # noqa: BLE001 - a failed compile must not fail the install
-            print(f"annpd: compiling the core failed ({exc}): installing the pure-Python core", file=sys.stderr)
-            _remove_previous_build()
+            _remove_previous_build(target)
+            _install_source(f"the C compiler failed on the core ({exc})", target)
             return
-        target = ROOT if self.inplace else Path(self.build_lib)
         for package, paths in COMPILED_GROUPS.items():
             _write_guard(target / package, paths)
 
@@ -179,30 +207,46 @@ def _compiled_extensions() -> list[Extension]:
         return []  # metadata only: nothing to compile
     _remove_previous_build()
     if os.environ.get("ANNPD_NO_COMPILE") == "1":
+        _install_source("installed with ANNPD_NO_COMPILE=1")
         return []
     try:
         from mypyc.build import mypycify
     except ImportError:
-        print("annpd: mypyc is not available: installing the pure-Python core", file=sys.stderr)
+        _install_source("mypyc is not available (pip install --no-build-isolation without mypy?)")
         return []
     extensions: list[Extension] = []
+    said = io.StringIO()  # mypyc prints its errors to stdout: kept for the reason, then passed on
     try:
         for package, paths in COMPILED_GROUPS.items():
             # The modules outside the list that the core imports (the CLI's, with rich and typer)
             # are read for their types only: their errors, or a dependency that the isolated build
             # environment lacks, must not stop the compile (tests/test_lint.py type-checks them).
-            group = mypycify(
-                ["--follow-imports=silent", *paths], opt_level="3", debug_level="0", group_name=f"{package}_core"
-            )
+            with contextlib.redirect_stdout(said):
+                group = mypycify(
+                    ["--follow-imports=silent", *paths], opt_level="3", debug_level="0", group_name=f"{package}_core"
+                )
             for extension in group:
                 # mypyc's extensions of a group may share one argument list: add the flag once.
                 if "-ffp-contract=off" not in extension.extra_compile_args:
                     extension.extra_compile_args.append("-ffp-contract=off")
             extensions += group
     except (SystemExit, Exception) as exc:  # noqa: BLE001 - e.g. a type error: install the source
-        print(f"annpd: mypyc cannot compile the core ({exc}): installing the pure-Python core", file=sys.stderr)
+        print(said.getvalue(), end="", file=sys.stderr)
+        _install_source(f"mypyc cannot compile the core: {_first_error(said.getvalue(), exc)}")
         return []
+    print(said.getvalue(), end="")
     return extensions
 
 
-setup(ext_modules=_compiled_extensions(), cmdclass={"build_ext": BuildCompiledCore})
+def _first_error(output: str, exc: BaseException) -> str:
+    """The first error mypyc printed (its SystemExit carries only an exit status), else the exception."""
+    errors = [line.strip() for line in output.splitlines() if ": error:" in line]
+    if errors:
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        return errors[0] + more
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+if __name__ == "__main__":  # as setuptools' build backend runs it (tests import it for its records)
+    setup(ext_modules=_compiled_extensions(), cmdclass={"build_ext": BuildCompiledCore})

@@ -62,8 +62,26 @@ class CliError(Exception):
         self.status = status
 
 
+def _print_version(value: bool) -> None:
+    if not value:
+        return
+    from . import __version__
+    from .core import client_core
+
+    print(f"annpd {__version__}, core {client_core()}")
+    raise typer.Exit()
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: bool = typer.Option(
+        False,
+        "--version",
+        callback=_print_version,
+        is_eager=True,
+        help="Print annpd's version and which core runs (compiled, or its Python source and why), then exit.",
+    ),
+) -> None:
     """ANN-assisted PD position control for multirotors over MAVLink offboard."""
 
 
@@ -726,6 +744,24 @@ def _report_study(out_dir: Path, json_out: bool) -> None:
     _stdout_console().print(summary_table(summary))
     if json_out:
         print(json.dumps(summary))
+
+
+@app.command("doctor")
+def doctor_command(
+    json_out: bool = typer.Option(False, "--json", help="Print the findings as JSON last on stdout."),
+) -> None:
+    """What annpd runs on: the client's and the built-in vehicle's core, versions, the vehicle
+    program, free vehicle ports, a C compiler, PX4 SITL (PX4_SITL_DIR). Exit 1 if anything is off."""
+    from .doctor import diagnose
+
+    findings = diagnose()
+    console = _stdout_console()
+    for finding in findings:
+        console.print(f"{'ok ' if finding.ok else 'BAD'} {finding.name}: {finding.value}", markup=False)
+    if json_out:
+        print(json.dumps([{"name": f.name, "value": f.value, "ok": f.ok} for f in findings]))
+    if not all(finding.ok for finding in findings):
+        raise CliError("something is off: see the lines marked BAD", EXIT_FAILED)
 
 
 @app.command(

@@ -5,8 +5,9 @@ A flight on the built-in vehicle starts the vehicle's process before anything el
 0.25 s) then runs while annpd loads its own modules and reads the mission, instead of after. Such a
 process also runs without the cyclic garbage collector: it lives for one flight, and what it would
 collect is a few hundred objects of its start-up (933 after a paper flight, none made by the
-flight loop), while its 100 or so collections cost 45-70 ms of CPU. Then the CLI
-(:mod:`annpd_cli.cli`) runs the command as usual.
+flight loop), while its 100 or so collections cost 45-70 ms of CPU. Then, if the core runs from
+its Python source, annpd says so once (:mod:`annpd_cli.core`), and the CLI (:mod:`annpd_cli.cli`)
+runs the command as usual.
 """
 
 from __future__ import annotations
@@ -22,6 +23,9 @@ def main() -> None:
         from .flight.builtin_vehicle import preload
 
         preload()
+    from .core import warn_if_slow
+
+    warn_if_slow()
     from .cli import main as cli_main
 
     cli_main()

@@ -27,6 +27,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+import sim
 from sim.autopilot.params import check_boot_value
 from sim.clock import Clock, ClockConfig
 from sim.mavlink import streams
@@ -175,6 +176,11 @@ def build_parser() -> argparse.ArgumentParser:
         "disarmed (the failsafe lands it), then exit 0",
     )
     parser.add_argument(
+        "--version",
+        action="store_true",
+        help="print which core the vehicle runs (compiled, or its Python source and why) and exit",
+    )
+    parser.add_argument(
         "--log-file",
         type=Path,
         default=None,
@@ -300,10 +306,18 @@ def boot_params(assignments: Sequence[str]) -> dict[str, float]:
     return values
 
 
+def core_text() -> str:
+    """Which core the vehicle runs, in words: ``compiled`` or ``source (<why>)``."""
+    return "compiled" if not sim.SOURCE_REASON else f"source ({sim.SOURCE_REASON})"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the vehicle until SIGINT/SIGTERM; returns the exit status (0; 2 for bad input)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.version:
+        print(f"sim: core {core_text()}")
+        return 0
     log_file = args.log_file
     more: list[str] = []
     if args.args_on_stdin:
@@ -354,7 +368,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     speed_text = "max" if args.speed is None else f"{args.speed:g}"
     links = ", ".join(f"{link.name} {link.transport.describe()}" for link in endpoint.links)
-    print(f"sim: listening {links}, sysid {sysid}, speed {speed_text}", flush=True)
+    print(f"sim: listening {links}, sysid {sysid}, speed {speed_text}, core {core_text()}", flush=True)
     # Everything built so far lives as long as the process: keep it out of the cyclic collector,
     # and collect the young generation less often (the loop makes no cycles, only short-lived
     # tuples and messages that reference counting frees).

@@ -45,7 +45,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 LISTENING_RE = re.compile(
     r"^sim: listening offboard udp 127\.0\.0\.1:(\d+) -> 127\.0\.0\.1:(\d+), "
-    r"gcs udp 127\.0\.0\.1:(\d+) -> 127\.0\.0\.1:(\d+), sysid (\d+), speed (\S+)$"
+    r"gcs udp 127\.0\.0\.1:(\d+) -> 127\.0\.0\.1:(\d+), sysid (\d+), speed (\S+), core (.+)$"
 )
 START_TIMEOUT_S = 20.0
 STOP_TIMEOUT_S = 5.0

@@ -62,9 +62,16 @@ def test_the_installed_core_is_compiled() -> None:
     # A failed compile installs the Python source with only a warning: this is where it shows.
     for module in ("sim.physics.multirotor", "annpd_cli.control.controllers"):
         assert _compiled(module), (
-            f"{module} runs from its source: reinstall (pip install -e .) and read its warnings; mypyc must be "
+            f"{module} runs from its source: reinstall (pip install -v -e .) and read its warnings; mypyc must be "
             "able to compile every module listed in setup.py"
         )
+    # ... and annpd and the vehicle say so themselves.
+    env = {k: v for k, v in os.environ.items() if k != "ANNPD_PURE_PYTHON"}
+    for program, said in ((["annpd_cli"], "annpd 0.1.0, core compiled"), (["sim"], "sim: core compiled")):
+        done = subprocess.run(
+            [sys.executable, "-m", *program, "--version"], capture_output=True, text=True, env=env, timeout=60
+        )
+        assert (done.returncode, done.stdout.strip(), done.stderr) == (0, said, "")
 
 
 @pytest.mark.parametrize("pure", [False, True], ids=["compiled", "python-source"])

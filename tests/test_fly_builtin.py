@@ -11,6 +11,7 @@ import pytest
 from pymavlink import mavutil
 from support_cli import annpd
 
+from annpd_cli.core import client_core
 from annpd_cli.flightlog import build_summary
 
 
@@ -63,6 +64,9 @@ def test_paper_mission_completes_survives_the_failure_and_lands_at_the_site(tmp_
     for name in ("flight.csv", "telemetry.tlog", "summary.json", "meta.json"):
         assert (log_dir / name).stat().st_size > 0, name
     assert "motor_failure:1" in (log_dir / "flight.csv").read_text()
+    # One build compiled (or failed to compile) both the client's core and the vehicle's.
+    meta = json.loads((log_dir / "meta.json").read_text())
+    assert meta["core"] == {"client": client_core(), "vehicle": client_core()}
     # The summary came from the rows the flight kept in memory: flight.csv read back says the same.
     assert json.loads((log_dir / "summary.json").read_text()) == build_summary(log_dir)
     monkeypatch.setenv("MAVLINK20", "1")  # mavutil picks its MAVLink 2 parser when the log is opened

@@ -42,7 +42,8 @@ SIM_COMMAND = [sys.executable, "-m", "sim"]  # the built-in vehicle's program; i
 
 _LISTENING = re.compile(
     r"offboard udp [\d.]+:(?P<off_local>\d+) -> [\d.]+:(?P<off_remote>\d+), "
-    r"gcs udp [\d.]+:(?P<gcs_local>\d+) -> [\d.]+:(?P<gcs_remote>\d+), sysid (?P<sysid>\d+)"
+    r"gcs udp [\d.]+:(?P<gcs_local>\d+) -> [\d.]+:(?P<gcs_remote>\d+), sysid (?P<sysid>\d+), "
+    r"speed \S+, core (?P<core>.+)$"
 )
 
 
@@ -60,6 +61,7 @@ class VehicleEndpoints:
     gcs_port: int
     gcs_local_port: int
     sysid: int
+    core: str  #: which core it runs: "compiled" or "source (<why>)"
 
 
 def _udp_port_free(port: int) -> bool:
@@ -252,12 +254,11 @@ class BuiltinVehicle:
             ready, _, _ = select.select([stdout], [], [], min(remaining, 0.2))
             if ready:
                 line += os.read(stdout.fileno(), 4096)
-        match = _LISTENING.search(line.decode(errors="replace"))
+        first_line = line.decode(errors="replace").split("\n", 1)[0]
+        match = _LISTENING.search(first_line)
         if match is None:
             self.stop()
-            raise VehicleStartError(
-                f"unexpected first line from the built-in vehicle: {line.decode(errors='replace').strip()!r}"
-            )
+            raise VehicleStartError(f"unexpected first line from the built-in vehicle: {first_line.strip()!r}")
         return VehicleEndpoints(
             instance=self.instance,
             offboard_port=int(match["off_remote"]),
@@ -265,6 +266,7 @@ class BuiltinVehicle:
             gcs_port=int(match["gcs_remote"]),
             gcs_local_port=int(match["gcs_local"]),
             sysid=int(match["sysid"]),
+            core=match["core"],
         )
 
     def _last_log_line(self) -> str | None:

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 from .. import flightlog
 from ..control import GAINS_BY_CONTROLLER, ControllerGains, FcuGains
+from ..core import client_core
 from ..flightlog import FlightLog
 from ..link import TransportError
 from ..link.transport import UdpInTransport
@@ -181,6 +182,8 @@ def _log_meta(options: FlyOptions, builtin: bool) -> dict[str, Any]:
         # Every gain the flight used, defaults included, so a log says how it was flown.
         "controller_gains": dataclasses.asdict(options.gains or GAINS_BY_CONTROLLER[options.controller]()),
         "command_line": options.command_line,
+        # Which core flew: the client's here, the built-in vehicle's once it reports it as it starts.
+        "core": {"client": client_core(), "vehicle": None},
     }
 
 
@@ -239,6 +242,7 @@ def _start_on(
         signing_key=options.signing_key,
         require_signing=options.require_signing,
     )
+    log.add_meta("core", {**log.meta["core"], "vehicle": endpoints.core})
     where = "ephemeral ports" if endpoints.instance is None else f"instance {endpoints.instance}"
     say(
         f"built-in vehicle: {where}, sysid {endpoints.sysid}, offboard port {endpoints.offboard_port}, "

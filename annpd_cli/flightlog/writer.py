@@ -59,6 +59,8 @@ class FlightLog:
         self._rows = bytearray()  # formatted rows not yet written
         self._first_buffered_ms: int | None = None  # time_boot_ms of the oldest of them
         self._memory = RowMemory()
+        #: What meta.json holds (:meth:`create` fills it).
+        self.meta: dict[str, Any] = {}
 
     @classmethod
     def create(
@@ -113,7 +115,15 @@ class FlightLog:
         write_json_atomic(path / META_JSON, full_meta)
         csv_fd = os.open(path / FLIGHT_CSV, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_APPEND, 0o644)
         write_all(csv_fd, HEADER_LINE)
-        return cls(path, csv_fd, TlogWriter(path / TELEMETRY_TLOG))
+        log = cls(path, csv_fd, TlogWriter(path / TELEMETRY_TLOG))
+        log.meta = full_meta
+        return log
+
+    def add_meta(self, key: str, value: Any) -> None:
+        """Record in meta.json what became known once the log existed (e.g. the built-in vehicle's
+        core, reported as it starts); written again atomically."""
+        self.meta[key] = value
+        write_json_atomic(self.path / META_JSON, self.meta)
 
     @property
     def csv_path(self) -> Path:
