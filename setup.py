@@ -116,7 +116,7 @@ REASON = {reason!r}
 #: Unique to this build: what a warning about it was already given for.
 BUILD_ID = {build_id!r}
 #: Module name -> SHA-256 of the source that was compiled.
-SOURCES = {sources!r}
+SOURCES: dict[str, str] = {sources!r}
 source_reason = REASON
 
 
