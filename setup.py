@@ -64,6 +64,7 @@ COMPILED_GROUPS: dict[str, list[str]] = {
         "sim/mavlink/endpoint.py",
         "sim/mavlink/framing.py",
         "sim/mavlink/ftp.py",
+        "sim/mavlink/gcs_heartbeat.py",
         "sim/mavlink/link.py",
         "sim/mavlink/link_monitor.py",
         "sim/mavlink/messages.py",

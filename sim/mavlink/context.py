@@ -10,19 +10,18 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from sim.clock import Clock
 from sim.mavlink.counters import EndpointCounters
 from sim.mavlink.link import COMPONENT_ID, Link
-
-if TYPE_CHECKING:
-    from sim.mavlink.link_monitor import LinkMonitor
-    from sim.vehicle import Vehicle
+from sim.mavlink.link_monitor import LinkMonitor
+from sim.vehicle import Vehicle
 
 
+@dataclass(frozen=True)
 class Context:
     """The endpoint's state that handlers read and act on.
 
@@ -30,23 +29,12 @@ class Context:
     ``clock``; ``monitor``: the ground-station link monitor.
     """
 
-    # A plain class, not a dataclass: compiled, a dataclass records its fields' classes when this
-    # module loads, before link_monitor (which imports this module) has made LinkMonitor.
-    def __init__(
-        self,
-        vehicle: Vehicle,
-        counters: EndpointCounters,
-        sysid: int,
-        clock: Clock,
-        lockstep_link: Link,
-        monitor: LinkMonitor,
-    ) -> None:
-        self.vehicle = vehicle
-        self.counters = counters
-        self.sysid = sysid
-        self.clock = clock
-        self.lockstep_link = lockstep_link
-        self.monitor = monitor
+    vehicle: Vehicle
+    counters: EndpointCounters
+    sysid: int
+    clock: Clock
+    lockstep_link: Link
+    monitor: LinkMonitor
 
     def addressed_to_us(self, target_system: int, target_component: int) -> bool:
         """The setpoint/parameter targeting rule of PX4's receiver: our ids or broadcast 0;

@@ -4,9 +4,10 @@ This is the shell around the vehicle facade (:class:`sim.vehicle.Vehicle`): afte
 step it publishes what is due (:meth:`Endpoint.publish`), it receives and dispatches what came
 (:meth:`Endpoint.poll`), and it repeats what the lockstep clock holds at (:meth:`Endpoint.repeat`).
 What each message means is elsewhere in :mod:`sim.mavlink`: the builders in ``messages``, the
-handlers in ``commands``, ``parameters``, ``setpoints``, ``link_monitor``, ``ftp`` and
-``replies``, the links in ``link`` and ``transport``. Nothing received can raise out of
-:meth:`Endpoint.poll`: bad input is dropped and counted in :attr:`Endpoint.counters`.
+handlers in ``commands``, ``parameters``, ``setpoints``, ``gcs_heartbeat``, ``ftp`` and
+``replies`` (the data link's state in ``link_monitor``), the links in ``link`` and ``transport``.
+Nothing received can raise out of :meth:`Endpoint.poll`: bad input is dropped and counted in
+:attr:`Endpoint.counters`.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from typing import TYPE_CHECKING
 from pymavlink.dialects.v20 import common as mavlink
 
 from sim.clock import Clock, Pacing
-from sim.mavlink import commands, ftp, link_monitor, messages, parameters, px4, replies, setpoints
+from sim.mavlink import commands, ftp, gcs_heartbeat, messages, parameters, px4, replies, setpoints
 from sim.mavlink.context import Context, Handler
 from sim.mavlink.counters import EndpointCounters
 from sim.mavlink.link import Link, LinkConfig
@@ -41,7 +42,7 @@ _LOCAL_POSITION_NED = mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED
 
 #: Every message the vehicle acts on → its handler; any other valid message is counted ``ignored``.
 HANDLERS: dict[int, Handler] = {
-    **link_monitor.HANDLERS,
+    **gcs_heartbeat.HANDLERS,
     **commands.HANDLERS,
     **setpoints.HANDLERS,
     **parameters.HANDLERS,

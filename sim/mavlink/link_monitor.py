@@ -4,16 +4,14 @@ As PX4's Commander (``Commander.cpp``, "GCS data link loss failsafe"): only a gr
 HEARTBEAT (MAV_TYPE_GCS, from any link) keeps the link alive; a gap longer than COM_DL_LOSS_T
 (10 s by default) is a loss, reported once with a STATUSTEXT, and a heartbeat after it is
 "regained". With PX4's default NAV_DLL_ACT = 0 nothing else happens. Times are vehicle time, as
-PX4 SITL's lockstep hrt time.
+PX4 SITL's lockstep hrt time. The HEARTBEATs reach it through :mod:`~sim.mavlink.gcs_heartbeat`.
 """
 
 from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from sim.mavlink.context import Context, Handler
 from sim.mavlink.counters import EndpointCounters
-from sim.mavlink.link import Link
 
 DATALINK_LOSS_TIMEOUT_S = 10.0  # PX4 COM_DL_LOSS_T default
 # Commander reports the loss and the return with mavlink_log_info.
@@ -51,16 +49,3 @@ class LinkMonitor:
         """The texts of the losses and returns since the last call."""
         out, self._texts = self._texts, []
         return out
-
-
-def on_heartbeat(ctx: Context, link: Link, msg: mavlink.MAVLink_message) -> None:
-    """HEARTBEAT: a ground station's keeps the data link alive (PX4's telemetry_status
-    ``heartbeat_type_gcs``); other components' are of no use here."""
-    if msg.type != mavlink.MAV_TYPE_GCS:
-        ctx.counters.ignored += 1
-        return
-    ctx.monitor.on_gcs_heartbeat(ctx.vehicle.time_us)
-    ctx.counters.handled += 1
-
-
-HANDLERS: dict[int, Handler] = {mavlink.MAVLINK_MSG_ID_HEARTBEAT: on_heartbeat}
