@@ -197,11 +197,11 @@ def fly_command(
 
 def _check_fly_arguments(controller: str, speed: str, instance: int | None, connect: str | None) -> str:
     """The options ``annpd fly`` can check without reading a file; returns the checked ``--speed``."""
-    from .control import CONTROLLER_NAMES
+    from .control import CONTROLLER_IDS
     from .link import LinkUrlError, parse_url
 
-    if controller not in CONTROLLER_NAMES:
-        raise CliError(f"--controller {controller!r}: choose one of {', '.join(CONTROLLER_NAMES)}", EXIT_BAD_INPUT)
+    if controller not in CONTROLLER_IDS:
+        raise CliError(f"--controller {controller!r}: choose one of {', '.join(CONTROLLER_IDS)}", EXIT_BAD_INPUT)
     speed = _parse_speed(speed)
     if instance is not None and not 0 <= instance <= 9:
         raise CliError(f"--instance {instance}: PX4 SITL instances are 0-9", EXIT_BAD_INPUT)
@@ -456,13 +456,13 @@ def compare_command(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from .compare import CompareError, compare_table, parse_gains_options, parse_seeds, run_compare
-    from .control import CONTROLLER_NAMES
+    from .control import CONTROLLER_IDS
     from .flight.job import FlightResult
 
     chosen = [c.strip() for c in controllers.split(",") if c.strip()]
-    unknown = [c for c in chosen if c not in CONTROLLER_NAMES]
+    unknown = [c for c in chosen if c not in CONTROLLER_IDS]
     if unknown or not chosen:
-        raise CliError(f"--controllers {controllers!r}: choose from {', '.join(CONTROLLER_NAMES)}", EXIT_BAD_INPUT)
+        raise CliError(f"--controllers {controllers!r}: choose from {', '.join(CONTROLLER_IDS)}", EXIT_BAD_INPUT)
     if jobs < 1:
         raise CliError(f"--jobs {jobs}: must be at least 1", EXIT_BAD_INPUT)
     try:
@@ -634,14 +634,14 @@ def tune_command(
 ) -> None:
     """Tune one controller's gains with Optuna (TPE) on training seeds; score the best on held-out seeds."""
     from .compare import CompareError, parse_seeds
-    from .control import CONTROLLER_NAMES
+    from .control import CONTROLLER_IDS
     from .mission.errors import FileFieldError
     from .study.bundle import read_bundle
     from .study.space import load_space
     from .study.tune import TuneError, TuneInterrupted, TuneSetup, open_study, run_tune, tune_table
 
-    if controller not in CONTROLLER_NAMES:
-        raise CliError(f"controller {controller!r}: choose one of {', '.join(CONTROLLER_NAMES)}", EXIT_BAD_INPUT)
+    if controller not in CONTROLLER_IDS:
+        raise CliError(f"controller {controller!r}: choose one of {', '.join(CONTROLLER_IDS)}", EXIT_BAD_INPUT)
     if trials < 1:
         raise CliError(f"--trials {trials}: must be at least 1", EXIT_BAD_INPUT)
     if jobs is not None and jobs < 1:

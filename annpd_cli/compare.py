@@ -15,8 +15,8 @@ from typing import Any
 
 from rich.table import Table
 
+from .control.names import CONTROLLER_IDS, controller_label
 from .flight.job import FlightJob, FlightResult, run_flight_jobs
-from .report.flights import CONTROLLER_NAMES
 
 # Table 1 of the paper (real flights, one run each): MAE (m), max speed (m/s), max acceleration (m/s²).
 PAPER_TABLE1 = {
@@ -88,13 +88,13 @@ def parse_gains_options(
         CompareError: an unknown controller or one not among ``controllers``, two files for one
             controller, or a bad gains file (its own one-line error).
     """
-    from .control import CONTROLLER_NAMES, GainsError, load_gains, load_gains_file
+    from .control import GainsError, load_gains, load_gains_file
 
     chosen: dict[str, Path] = {}
     for value in values:
         name, equals, rest = value.partition("=")
         try:
-            if equals and name in CONTROLLER_NAMES:
+            if equals and name in CONTROLLER_IDS:
                 path = Path(rest)
                 load_gains(path, name, warn)
                 targets = [name]
@@ -256,7 +256,7 @@ def compare_table(result: dict[str, Any]) -> Table:
     table = Table(title=f"{result['mission']}: {len(result['seeds'])} seeds, mean ± std")
     table.add_column("metric")
     for controller in controllers:
-        table.add_column(CONTROLLER_NAMES.get(controller, controller), justify="right")
+        table.add_column(controller_label(controller), justify="right")
         table.add_column("paper", justify="right", style="dim")
     for key, label, unit, _ in METRICS:
         cells = []

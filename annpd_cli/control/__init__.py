@@ -14,7 +14,6 @@ from annpd_cli.control.attitude import (
     euler_to_quaternion,
 )
 from annpd_cli.control.controllers import (
-    CONTROLLER_NAMES,
     AnnPdController,
     FcuController,
     PidPosController,
@@ -42,10 +41,12 @@ from annpd_cli.control.gains_file import (
     load_gains_file,
     tunable_fields,
 )
+from annpd_cli.control.names import CONTROLLER_IDS, CONTROLLER_LABELS, controller_label
 from annpd_cli.control.pid import PidAxis
 
 __all__ = [
-    "CONTROLLER_NAMES",
+    "CONTROLLER_IDS",
+    "CONTROLLER_LABELS",
     "GAINS_BY_CONTROLLER",
     "AccelerationToAttitude",
     "AnnParams",
@@ -65,6 +66,7 @@ __all__ = [
     "Setpoint",
     "SlidingModeANN",
     "attitude_to_acceleration",
+    "controller_label",
     "controller_of",
     "dump_gains",
     "euler_to_quaternion",

@@ -23,13 +23,12 @@ from annpd_cli.control.gains import (
     PidPosGains,
 )
 from annpd_cli.control.hover_thrust import HoverThrustEstimator
+from annpd_cli.control.names import CONTROLLER_IDS
 from annpd_cli.control.pid import PidAxis
 from annpd_cli.state import Estimate, Quaternion, Reference, Vector3
 
 if TYPE_CHECKING:
     import numpy as np
-
-CONTROLLER_NAMES = ("annpd", "pid", "fcu")
 
 
 @dataclass(frozen=True, slots=True)
@@ -389,7 +388,7 @@ def make_controller(
             for "fcu".
     """
     if name not in GAINS_BY_CONTROLLER:
-        raise ValueError(f"unknown controller {name!r}; expected one of {CONTROLLER_NAMES}")
+        raise ValueError(f"unknown controller {name!r}; expected one of {CONTROLLER_IDS}")
     if gains is not None and not isinstance(gains, GAINS_BY_CONTROLLER[name]):
         raise ValueError(f"{type(gains).__name__} are not gains of {name!r}")
     if name == "annpd":

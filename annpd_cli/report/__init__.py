@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 from annpd_cli.flightlog.metrics import tracking_metrics
 from annpd_cli.lazy_imports import import_on_first_use
-from annpd_cli.report.flights import CONTROLLER_NAMES, LoadedFlight, controller_label, load_flights
+from annpd_cli.report.flights import LoadedFlight, flight_label, load_flights
 from annpd_cli.report.tables import default_report_dir, report, summary_table
 
 if TYPE_CHECKING:
@@ -21,11 +21,10 @@ __getattr__ = import_on_first_use(__name__, {"FIGURE_FILES": "figures", "write_f
 
 
 __all__ = [
-    "CONTROLLER_NAMES",
     "FIGURE_FILES",
     "LoadedFlight",
-    "controller_label",
     "default_report_dir",
+    "flight_label",
     "load_flights",
     "report",
     "summary_table",

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from annpd_cli.control.names import controller_label
 from annpd_cli.flightlog import FlightRows, MetricsParams, read_flight_csv, read_meta
 from annpd_cli.flightlog.metrics import (
     DEFAULT_METRICS_PARAMS,
@@ -17,9 +18,6 @@ from annpd_cli.flightlog.metrics import (
     mission_mask,
     touchdown_index,
 )
-
-# How the paper names the three controllers (Table 1); unknown names are shown as they are.
-CONTROLLER_NAMES = {"annpd": "ANN-PD", "pid": "PID_pos", "fcu": "PID_FCU"}
 
 
 @dataclass(frozen=True)
@@ -38,9 +36,9 @@ class LoadedFlight:
     label: str
 
 
-def controller_label(controller: str, seed: int) -> str:
-    """The legend and column name of a flight: the paper's controller name and the seed."""
-    return f"{CONTROLLER_NAMES.get(controller, controller)} s{seed}"
+def flight_label(controller: str, seed: int) -> str:
+    """The legend and column name of a flight: its controller's label and the seed."""
+    return f"{controller_label(controller)} s{seed}"
 
 
 def unique_labels(labels: list[str]) -> list[str]:
@@ -62,6 +60,6 @@ def load_flights(log_dirs: Sequence[Path | str], params: MetricsParams = DEFAULT
         rows = read_flight_csv(log_dir)
         mission = mission_mask(rows, touchdown_index(rows, params))
         failure = failure_segment(rows, mission) if mission.any() else None
-        loaded.append((log_dir, meta, rows, mission, failure, controller_label(meta["controller"], meta["seed"])))
+        loaded.append((log_dir, meta, rows, mission, failure, flight_label(meta["controller"], meta["seed"])))
     labels = unique_labels([item[-1] for item in loaded])
     return [LoadedFlight(*item[:-1], label) for item, label in zip(loaded, labels, strict=True)]

@@ -11,7 +11,7 @@ from rich.table import Table
 
 from annpd_cli.flightlog import MetricsParams, build_summary
 from annpd_cli.flightlog.metrics import DEFAULT_METRICS_PARAMS
-from annpd_cli.report.flights import controller_label, unique_labels
+from annpd_cli.report.flights import flight_label, unique_labels
 
 # (row name, value of a summary) for the table, in the order shown; the metrics are defined in
 # annpd_cli.flightlog.metrics and build_summary.
@@ -57,7 +57,7 @@ def summary_table(summaries: list[dict[str, Any]], title: str = "Flight metrics"
     """
     table = Table(title=title)
     table.add_column("metric", style="bold")
-    labels = unique_labels([controller_label(s["controller"], s["seed"]) for s in summaries])
+    labels = unique_labels([flight_label(s["controller"], s["seed"]) for s in summaries])
     for label in labels:
         table.add_column(label, justify="right")
     for name, value in _ROWS:

@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from annpd_cli.report.flights import CONTROLLER_NAMES
+from annpd_cli.control.names import controller_label
 from annpd_cli.study.results import ERROR_METRIC
 
 FIGURES_DIR = "figures"
@@ -76,7 +76,7 @@ def _box_plot(rows: Sequence[Mapping[str, str]], key: str | None, controllers: S
             medianprops={"color": "black"},
             manage_ticks=False,
         )
-        ax.plot([], [], color=color, linewidth=6, alpha=0.5, label=CONTROLLER_NAMES.get(controller, controller))
+        ax.plot([], [], color=color, linewidth=6, alpha=0.5, label=controller_label(controller))
     ax.set_xticks(range(len(values)), values if key is not None else [""])
     ax.set_xlabel(key if key is not None else "all flights")
     ax.set_ylabel("mean Euclidean error per flight (m)")
@@ -118,7 +118,7 @@ def _heat_map(rows: Sequence[Mapping[str, str]], keys: Sequence[str], controller
         ax.set_yticks(range(len(rows_values)), rows_values)
         ax.set_xlabel(second)
         ax.set_ylabel(first)
-        ax.set_title(CONTROLLER_NAMES.get(controller, controller))
+        ax.set_title(controller_label(controller))
     if image is not None:
         figure.colorbar(image, ax=list(axes), label="mean error over seeds (m)")
     path = folder / HEATMAP_FILE

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from annpd_cli.compare import CompareError, parse_seeds
-from annpd_cli.control import CONTROLLER_NAMES, load_gains
+from annpd_cli.control import CONTROLLER_IDS, load_gains
 from annpd_cli.files import parse_toml, read_settings_text
 from annpd_cli.mission import Mission, MissionError
 from annpd_cli.mission.errors import FileFieldError
@@ -155,11 +155,11 @@ def _mission(data: Mapping[str, Any], path: Path, error: _Error) -> tuple[Path, 
 def _controllers(data: Mapping[str, Any], error: _Error) -> tuple[str, ...]:
     value = data.get("controllers")
     if not isinstance(value, list) or not value:
-        raise error("controllers", f"must be a non-empty array of controller names ({', '.join(CONTROLLER_NAMES)})")
+        raise error("controllers", f"must be a non-empty array of controller names ({', '.join(CONTROLLER_IDS)})")
     for number, item in enumerate(value, start=1):
-        if item not in CONTROLLER_NAMES:
+        if item not in CONTROLLER_IDS:
             raise error(
-                f"controllers[{number}]", f"{item!r} is not a controller; choose from {', '.join(CONTROLLER_NAMES)}"
+                f"controllers[{number}]", f"{item!r} is not a controller; choose from {', '.join(CONTROLLER_IDS)}"
             )
         if value.index(item) != number - 1:
             raise error(f"controllers[{number}]", f"{item} is named twice")

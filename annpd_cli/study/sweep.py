@@ -19,7 +19,7 @@ from typing import Any
 
 from rich.table import Table
 
-from annpd_cli.report.flights import CONTROLLER_NAMES
+from annpd_cli.control.names import controller_label
 from annpd_cli.study.engine import Engine, FlownFlight, StudyFlight
 from annpd_cli.study.figures import write_study_figures
 from annpd_cli.study.results import (
@@ -247,7 +247,7 @@ def summary_table(summary: Mapping[str, Any]) -> Table:
     for key in keys:
         table.add_column(key, justify="right")
     for controller in controllers:
-        table.add_column(CONTROLLER_NAMES.get(controller, controller), justify="right")
+        table.add_column(controller_label(controller), justify="right")
     ratio_keys = [
         key for key in (cells[0]["ratios"] if cells else {}) if any(c["ratios"][key] is not None for c in cells)
     ]
