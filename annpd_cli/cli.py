@@ -547,7 +547,8 @@ def _make_out_dir(path: Path, engine: Any) -> None:
 
 def _engine(jobs: int | None, ray: str | None) -> Any:
     """The engine of ``--jobs`` / ``--ray``, or a one-line error."""
-    from .study.engine import EngineError, make_engine
+    from .study.engine import EngineError
+    from .study.engine_choice import make_engine
 
     if jobs is not None and jobs < 1:
         raise CliError(f"--jobs {jobs}: must be at least 1", EXIT_BAD_INPUT)

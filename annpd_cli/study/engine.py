@@ -1,4 +1,5 @@
-"""Where a study's flights run: one interface (``Engine``), a local process pool here, Ray in ``ray_engine``.
+"""Where a study's flights run: one interface (``Engine``), a local process pool here, Ray in
+``ray_engine``; ``engine_choice.make_engine`` picks one for ``--jobs`` and ``--ray``.
 
 A flight of a study is plain data (``StudyFlight``: its mission bundle, controller, seed, gains
 text) that pickles to any worker; ``fly_study_flight`` flies it there as one ``annpd fly --speed
@@ -34,7 +35,7 @@ FLIGHT_ABORTED = 1
 
 
 class EngineError(RuntimeError):
-    """An engine that cannot start (no Ray, an unreachable cluster); the message is one line."""
+    """An engine that cannot start (no Ray; ``ray_engine`` has the cluster's errors); the message is one line."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -210,17 +211,3 @@ class LocalEngine(Engine):
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
-
-
-def make_engine(jobs: int | None, ray: str | None) -> Engine:
-    """The local pool (``jobs`` flights at once, default the number of cores), or Ray with ``ray``
-    (``"auto"``: a local Ray instance started here; otherwise the address of a running cluster).
-
-    Raises:
-        EngineError: Ray is not installed, or the cluster cannot be reached.
-    """
-    if ray is None:
-        return LocalEngine(jobs if jobs is not None else os.cpu_count() or 1)
-    from annpd_cli.study.ray_engine import RayEngine
-
-    return RayEngine(ray, jobs)

@@ -36,20 +36,38 @@ def _import_ray() -> Any:
         raise EngineError(f"--ray needs Ray, the cluster extra: {CLUSTER_EXTRA}") from None
 
 
-def check_reachable(address: str) -> None:
-    """Open (and close) a TCP connection to ``address`` (``HOST:PORT`` or ``ray://HOST:PORT``).
+class RayAddressError(EngineError, ValueError):
+    """A ``--ray`` value that is neither ``auto`` nor a cluster's address (bad input)."""
+
+
+class ClusterUnreachable(EngineError):
+    """The Ray cluster at the address given cannot be reached or joined (its link never came up)."""
+
+
+def split_address(address: str) -> tuple[str, int]:
+    """The host and port of a cluster's address (``HOST:PORT`` or ``ray://HOST:PORT``).
 
     Raises:
-        EngineError: not of that form, or nothing accepts connections there.
+        RayAddressError: not of that form.
     """
     host, colon, port_text = address.removeprefix("ray://").rpartition(":")
     if not colon or not host or not port_text.isdecimal() or not 0 < int(port_text) < 65536:
-        raise EngineError(f"--ray {address}: use auto, HOST:PORT or ray://HOST:PORT")
+        raise RayAddressError(f"--ray {address}: use auto, HOST:PORT or ray://HOST:PORT")
+    return host.strip("[]"), int(port_text)
+
+
+def check_reachable(address: str) -> None:
+    """Open (and close) a TCP connection to the cluster's ``address`` (``split_address``).
+
+    Raises:
+        RayAddressError: not an address.
+        ClusterUnreachable: nothing accepts connections there.
+    """
     try:
-        with socket.create_connection((host.strip("[]"), int(port_text)), timeout=REACH_TIMEOUT_S):
+        with socket.create_connection(split_address(address), timeout=REACH_TIMEOUT_S):
             pass
     except OSError as exc:
-        raise EngineError(f"--ray {address}: no Ray cluster reachable there ({exc.strerror or exc})") from None
+        raise ClusterUnreachable(f"--ray {address}: no Ray cluster reachable there ({exc.strerror or exc})") from None
 
 
 class RayEngine(Engine):
@@ -74,7 +92,7 @@ class RayEngine(Engine):
             try:
                 ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING)
             except Exception as exc:  # noqa: BLE001 (Ray raises many kinds; each is one line for the user)
-                raise EngineError(
+                raise ClusterUnreachable(
                     f"--ray {address}: {(str(exc).strip().splitlines() or [type(exc).__name__])[0]}"
                 ) from None
         cluster_cpus = int(ray.cluster_resources().get("CPU", 1))
