@@ -106,7 +106,7 @@ def _load_gains(path: Path | None, controller: str) -> ControllerGains | None:
     from .control import GainsError, load_gains
 
     try:
-        return load_gains(path, controller, warn=_warn)
+        return load_gains(path, controller)
     except GainsError as exc:
         raise CliError(str(exc), EXIT_BAD_INPUT) from None
 
@@ -449,14 +449,14 @@ def compare_command(
         [],
         "--gains",
         help="CONTROLLER=FILE: that controller's gains file (repeatable), e.g. annpd=tune/best-gains.toml. "
-        "A bare FILE is for the controller it names, or for every controller (a shared file of the former format).",
+        "A bare FILE is for the controller it names.",
     ),
 ) -> None:
     """Fly every controller × seed on the built-in vehicle and print Table 1 beside the paper's."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from .compare import CompareError, compare_table, parse_gains_options, parse_seeds, run_compare
-    from .control import CONTROLLER_IDS
+    from .control import CONTROLLER_IDS, GainsError
     from .flight.job import FlightResult
 
     chosen = [c.strip() for c in controllers.split(",") if c.strip()]
@@ -471,8 +471,8 @@ def compare_command(
         raise CliError(str(exc), EXIT_BAD_INPUT) from None
     speed = _parse_speed(speed)
     try:  # each file checked once here, so that a bad file is one error, not one per flight
-        gains_paths = parse_gains_options(gains, chosen, warn=_warn)
-    except CompareError as exc:
+        gains_paths = parse_gains_options(gains, chosen)
+    except (CompareError, GainsError) as exc:
         raise CliError(str(exc), EXIT_BAD_INPUT) from None
     mission = _load_mission(mission_file)
     out_dir = out if out is not None else Path("logs") / f"compare-{mission.name}"
@@ -723,7 +723,7 @@ def report_command(
         if not (path / "flight.csv").is_file():
             raise CliError(f"{path}: not a flight log folder (no flight.csv)", EXIT_BAD_INPUT)
     try:
-        summaries, table = report(log_dirs, out_dir=out, warn=_warn)
+        summaries, table = report(log_dirs, out_dir=out)
     except FlightLogError as exc:  # names the file, the line and the column or key
         raise CliError(str(exc), EXIT_BAD_INPUT) from None
     except (OSError, ValueError) as exc:

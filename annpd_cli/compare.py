@@ -74,43 +74,33 @@ def parse_seeds(text: str) -> list[int]:
     return list(dict.fromkeys(seeds))
 
 
-def parse_gains_options(
-    values: Sequence[str], controllers: Sequence[str], warn: Callable[[str], None] | None = None
-) -> dict[str, Path]:
+def parse_gains_options(values: Sequence[str], controllers: Sequence[str]) -> dict[str, Path]:
     """The gains file of each controller from ``--gains`` values, each file read and checked once.
 
-    A value is ``CONTROLLER=FILE`` (that controller's gains file) or a bare ``FILE``: a file that
-    names its controller is for that controller; a file of the former shared format (no
-    ``controller`` key) is for every controller flown, each reading its part, as before per-controller
-    gains files (``control.gains_file``).
+    A value is ``CONTROLLER=FILE`` (that controller's gains file) or a bare ``FILE``, for the
+    controller the file names (``control.gains_file``).
 
     Raises:
-        CompareError: an unknown controller or one not among ``controllers``, two files for one
-            controller, or a bad gains file (its own one-line error).
+        CompareError: a controller not among ``controllers``, or two files for one controller.
+        GainsError: a bad gains file, or one of another controller than ``CONTROLLER=``.
     """
-    from .control import GainsError, load_gains, load_gains_file
+    from .control import controller_of, load_gains, load_gains_file
 
     chosen: dict[str, Path] = {}
     for value in values:
         name, equals, rest = value.partition("=")
-        try:
-            if equals and name in CONTROLLER_IDS:
-                path = Path(rest)
-                load_gains(path, name, warn)
-                targets = [name]
-            else:
-                path = Path(value)
-                covered = load_gains_file(path, warn)
-                shared = len(covered) > 1
-                targets = [c for c in controllers if c in covered] if shared else list(covered)
-        except GainsError as exc:
-            raise CompareError(str(exc)) from None
-        for controller in targets:
-            if controller not in controllers:
-                raise CompareError(f"--gains {value}: {controller} is not among the controllers flown")
-            if controller in chosen:
-                raise CompareError(f"--gains {value}: {controller} already has {chosen[controller]}")
-            chosen[controller] = path
+        if equals and name in CONTROLLER_IDS:
+            path = Path(rest)
+            load_gains(path, name)
+            controller = name
+        else:
+            path = Path(value)
+            controller = controller_of(load_gains_file(path))
+        if controller not in controllers:
+            raise CompareError(f"--gains {value}: {controller} is not among the controllers flown")
+        if controller in chosen:
+            raise CompareError(f"--gains {value}: {controller} already has {chosen[controller]}")
+        chosen[controller] = path
     return chosen
 
 

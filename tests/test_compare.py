@@ -9,6 +9,7 @@ import pytest
 from support_cli import annpd
 
 from annpd_cli.compare import CompareError, aggregate, parse_gains_options, parse_seeds
+from annpd_cli.control import GainsError
 from annpd_cli.flight.job import FlightJob, FlightResult, run_flight_job
 
 
@@ -101,18 +102,15 @@ def test_gains_options_give_each_controller_its_own_file(tmp_path):
     annpd_file.write_text('controller = "annpd"\n[ann_xy]\nweight_max_mps2 = 1.5\n')
     pid_file = tmp_path / "pid.toml"
     pid_file.write_text('controller = "pid"\nintegrator = "none"\n')
-    shared = tmp_path / "shared.toml"
-    shared.write_text("[xy]\nkp_per_s2 = 5.0\n")
+    other_pid_file = tmp_path / "pid_clamped.toml"
+    other_pid_file.write_text('controller = "pid"\nintegrator = "clamped"\n')
     both = ["annpd", "pid", "fcu"]
     assert parse_gains_options([f"annpd={annpd_file}", str(pid_file)], both) == {"annpd": annpd_file, "pid": pid_file}
-    warnings: list[str] = []
-    assert parse_gains_options([str(shared)], both, warnings.append) == dict.fromkeys(both, shared)
-    assert len(warnings) == 1 and "shared gains file of the former format" in warnings[0]
     with pytest.raises(CompareError, match="pid already has"):
-        parse_gains_options([str(shared), f"pid={pid_file}"], both)
+        parse_gains_options([str(other_pid_file), f"pid={pid_file}"], both)
     with pytest.raises(CompareError, match="pid is not among the controllers flown"):
         parse_gains_options([str(pid_file)], ["annpd"])
-    with pytest.raises(CompareError, match="the file holds pid gains, not annpd's"):
+    with pytest.raises(GainsError, match="the file holds pid gains, not annpd's"):
         parse_gains_options([f"annpd={pid_file}"], both)
 
 

@@ -1,5 +1,5 @@
-"""Gains files: one per controller (controller = "annpd" | "pid" | "fcu"), path:line errors, the
-former shared format still read with a warning, and dump_gains reading back to equal gains."""
+"""Gains files: one per controller (controller = "annpd" | "pid" | "fcu"), path:line errors, and
+dump_gains reading back to equal gains."""
 
 from __future__ import annotations
 
@@ -19,7 +19,6 @@ from annpd_cli.control import (
     load_gains_file,
     tunable_fields,
 )
-from annpd_cli.control.gains_file import SHARED_FORMAT_READING
 
 
 def _write(tmp_path, text: str, name: str = "gains.toml"):
@@ -53,7 +52,7 @@ def test_an_annpd_file_overrides_only_the_fields_named(tmp_path):
         attitude=dataclasses.replace(default.attitude, mapping="small_angle"),
     )
     assert isinstance(gains.xy.kd_per_s, float)
-    assert load_gains_file(path) == {"annpd": gains}
+    assert load_gains_file(path) == gains
 
 
 def test_a_pid_file_and_an_fcu_file(tmp_path):
@@ -78,32 +77,6 @@ def test_a_file_of_one_controller_is_refused_for_another(tmp_path):
     assert str(caught.value) == f"{path}:2: controller: the file holds pid gains, not annpd's"
 
 
-def test_the_former_shared_format_is_read_for_each_controller_with_one_warning(tmp_path):
-    path = _write(
-        tmp_path,
-        'integrator = "clamped"\nintegral_limit_mps2 = 3.0\n[xy]\nkp_per_s2 = 5.0\nki_per_s3 = 0.2\n'
-        "[ann_z]\ngamma_per_s2 = 0.03\n",
-    )
-    warnings: list[str] = []
-    gains = load_gains_file(path, warn=warnings.append)
-    assert warnings == [f"{path}: {SHARED_FORMAT_READING}"]
-    assert "ANN-PD reads its xy and z kp_per_s2 and kd_per_s" in warnings[0]
-    annpd_default, pid_default = AnnPdGains(), PidPosGains()
-    assert gains["annpd"] == dataclasses.replace(
-        annpd_default,
-        xy=dataclasses.replace(annpd_default.xy, kp_per_s2=5.0),
-        ann_z=dataclasses.replace(annpd_default.ann_z, gamma_per_s2=0.03),
-    )
-    assert gains["pid"] == dataclasses.replace(
-        pid_default,
-        integrator="clamped",
-        integral_limit_mps2=3.0,
-        xy=dataclasses.replace(pid_default.xy, kp_per_s2=5.0, ki_per_s3=0.2),
-    )
-    assert gains["fcu"] == FcuGains()
-    assert load_gains(path, "pid") == gains["pid"]
-
-
 def test_tuning_one_controller_leaves_the_others_at_their_defaults(tmp_path):
     """The gains are separate values: ANN-PD's kp set, PID_pos's stays the authors'."""
     tuned = gains_with("annpd", {"xy.kp_per_s2": 3.0, "ann_xy.weight_max_mps2": 1.5}, "space.toml")
@@ -117,8 +90,7 @@ def test_tuning_one_controller_leaves_the_others_at_their_defaults(tmp_path):
 def test_dump_gains_reads_back_to_equal_gains(tmp_path, gains):
     path = _write(tmp_path, dump_gains(gains, comment="two\nlines"))
     assert path.read_text().startswith("# two\n# lines\ncontroller = ")
-    controller = {AnnPdGains: "annpd", PidPosGains: "pid", FcuGains: "fcu"}[type(gains)]
-    assert load_gains_file(path) == {controller: gains}
+    assert load_gains_file(path) == gains
 
 
 def test_tunable_fields_are_the_numeric_fields_by_dotted_name():
@@ -162,7 +134,8 @@ def test_tunable_fields_are_the_numeric_fields_by_dotted_name():
         ('controller = "annpd"\n[ann_xy]\nalpha0_mps3 = 50.0\n', 2, "ann_xy", "alpha0 <= alpha_max"),
         ('controller = "annpd"\n[attitude]\ntilt_max_rad = 2.0\n', 2, "attitude", "tilt_max_rad"),
         ('controller = "pid"\nintegrator = "clamped"\n[xy]\nki_per_s3 = 0\n', None, "gains", "clamped integrator"),
-        ("kp = 1.0\n", 1, "kp", "unknown key; expected controller or one of xy, z"),  # the shared format
+        ("[xy]\nkp_per_s2 = 5.0\n", None, "controller", "missing: say whose gains the file holds, one of annpd"),
+        ('controller = "annpd"\n[xy]\nkp_s2 = 7.0\n', 3, "xy.kp_s2", "unknown key; expected one of kp_per_s2"),
         ("[ann_xy\n", 1, "toml", ""),
         ('controller = "pid"\n[xy]\nkp_per_s2 = ' + "1" * 5000 + "\n", 3, "toml", "thousands of digits"),
         ('controller = "pid"\n[xy]\nkp_per_s2 = ', 3, "toml", "Invalid value"),  # at end of document
@@ -193,41 +166,6 @@ def test_an_endless_file_or_a_nul_in_the_name_is_one_error(path, words):
     with pytest.raises(GainsError) as caught:
         load_gains(path, "annpd")
     assert (caught.value.line, caught.value.field) == (None, "file") and words in caught.value.message
-
-
-def test_the_former_names_are_read_with_one_warning_each(tmp_path):
-    path = _write(tmp_path, 'controller = "annpd"\n[xy]\nkp_s2 = 7.0\nkd_per_s = 3.0\n\n[ann_z]\ngamma_ps2 = 0.03\n')
-    warnings: list[str] = []
-    gains = load_gains(path, "annpd", warn=warnings.append)
-    default = AnnPdGains()
-    assert gains == dataclasses.replace(
-        default,
-        xy=dataclasses.replace(default.xy, kp_per_s2=7.0, kd_per_s=3.0),
-        ann_z=dataclasses.replace(default.ann_z, gamma_per_s2=0.03),
-    )
-    assert warnings == [
-        f"{path}:3: xy.kp_s2: former name of xy.kp_per_s2, read as xy.kp_per_s2",
-        f"{path}:7: ann_z.gamma_ps2: former name of ann_z.gamma_per_s2, read as ann_z.gamma_per_s2",
-    ]
-    assert load_gains(path, "annpd") == gains  # no callback: read all the same
-
-
-def test_a_field_under_both_names_is_an_error(tmp_path):
-    path = _write(tmp_path, 'controller = "pid"\n[xy]\nki_s3 = 0.2\nki_per_s3 = 0.3\n')
-    with pytest.raises(GainsError) as caught:
-        load_gains(path, "pid")
-    assert str(caught.value) == f"{path}:4: xy.ki_per_s3: also given by its former name xy.ki_s3: keep one"
-
-
-def test_annpd_prints_the_warnings_before_going_on(tmp_path):
-    path = _write(tmp_path, "[ann_xy]\ngamma_ps2 = 0.02\n")
-    done = annpd("fly", tmp_path / "no_such_mission.toml", "--gains", path, netns=False, timeout_s=60)
-    assert done.returncode == 2
-    assert done.stderr.splitlines() == [
-        f"warning: {path}:2: ann_xy.gamma_ps2: former name of ann_xy.gamma_per_s2, read as ann_xy.gamma_per_s2",
-        f"warning: {path}: {SHARED_FORMAT_READING}",
-        f"annpd: {tmp_path / 'no_such_mission.toml'}: file: no such file",
-    ]
 
 
 def test_annpd_fly_refuses_another_controllers_file_in_one_line(tmp_path):

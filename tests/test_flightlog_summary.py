@@ -26,7 +26,6 @@ from annpd_cli.flightlog import (
     FlightLog,
     build_summary,
     read_flight_csv,
-    read_meta,
     tracking_metrics,
 )
 from annpd_cli.flightlog.metrics import ABORT_EVENTS, acceleration_mps2
@@ -199,37 +198,3 @@ def test_touchdown_is_the_ground_contact_in_the_land_phase(tmp_path):
     assert summary["duration_s"] == 9.5 and summary["landed"] is True and summary["completed"] is True
     assert summary["phases"][-1]["t_end_s"] == 9.5
     assert {"t_s": TOUCHDOWN_T_S, "event": "touchdown"} in summary["events"]
-
-
-def test_meta_json_with_the_former_gain_names_reads_under_the_new_ones_with_a_warning(tmp_path):
-    log_dir = write_synthetic_flight(tmp_path, failure=False)
-    meta_path = log_dir / "meta.json"
-    meta = json.loads(meta_path.read_text())
-    meta["controller_gains"] = {  # as annpd 0.1 wrote it
-        "xy": {"kp_s2": 6.24, "kd_s": 3.75, "ki_s3": 0.31},
-        "ann_xy": {"alpha0_mps3": 0.031, "gamma_ps2": 0.01, "alpha_leak_per_s": 0.0},
-        "integrator": "unclamped",
-    }
-    meta_path.write_text(json.dumps(meta))
-    warnings: list[str] = []
-    gains = read_meta(log_dir, warnings.append)["controller_gains"]
-    assert gains == {
-        "xy": {"kp_per_s2": 6.24, "kd_per_s": 3.75, "ki_per_s3": 0.31},
-        "ann_xy": {"alpha0_mps3": 0.031, "gamma_per_s2": 0.01, "alpha_leak_per_s": 0.0},
-        "integrator": "unclamped",
-    }
-    renames = [
-        ("xy.kp_s2", "xy.kp_per_s2"),
-        ("xy.kd_s", "xy.kd_per_s"),
-        ("xy.ki_s3", "xy.ki_per_s3"),
-        ("ann_xy.gamma_ps2", "ann_xy.gamma_per_s2"),
-    ]
-    assert warnings == [
-        f"{meta_path}: controller_gains.{old}: former name of controller_gains.{new}, read as controller_gains.{new}"
-        for old, new in renames
-    ]
-    assert build_summary(log_dir)["completed"] is True  # a summary reads the old log as before
-    meta["controller_gains"]["xy"]["kp_per_s2"] = 6.0  # and the new name beside the old one
-    meta_path.write_text(json.dumps(meta))
-    with pytest.raises(ValueError, match=r"controller_gains\.xy\.kp_per_s2: also given by its former name"):
-        read_meta(log_dir)

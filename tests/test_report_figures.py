@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import json
 import math
 
 import pytest
 from rich.console import Console
-from support_cli import annpd
 from support_flightlog import DT_S, TOUCHDOWN_T_S, write_synthetic_flight
 
 from annpd_cli.report import FIGURE_FILES, default_report_dir, report, write_figures
@@ -58,17 +56,3 @@ def test_flight_without_ann_skips_fig10_and_alpha(tmp_path):
     written = write_figures([fcu], tmp_path / "figures", dpi=60)
     _assert_pngs(written, [FIGURE_FILES[key] for key in ("fig6", "fig7", "fig8", "fig9")])
     assert _png_width_px(tmp_path / "figures" / FIGURE_FILES["fig7"]) == 8 * 60  # one top view
-
-
-def test_annpd_report_reads_a_log_with_the_former_gain_names_and_warns_once(tmp_path):
-    log_dir = write_synthetic_flight(tmp_path / "logs", "pid", 2, failure=False)
-    meta = json.loads((log_dir / "meta.json").read_text())
-    meta["controller_gains"] = {"z": {"kp_per_s2": 8.0, "ki_s3": 0.4}}
-    (log_dir / "meta.json").write_text(json.dumps(meta))
-    done = annpd("report", log_dir, "--out", tmp_path / "figures", "--json", netns=False, timeout_s=120)
-    assert done.returncode == 0, done.stderr
-    assert done.stderr.splitlines() == [
-        f"warning: {log_dir / 'meta.json'}: controller_gains.z.ki_s3: former name of controller_gains.z.ki_per_s3, "
-        "read as controller_gains.z.ki_per_s3"
-    ]
-    assert json.loads(done.stdout.strip().splitlines()[-1])["controller"] == "pid"

@@ -93,7 +93,6 @@ _GAINS_KEYS = [
     "ann_xy.hidden",
     "attitude.mapping",
     "ann_z.learn_while_saturated",
-    "xy.kp_s2",
 ]
 
 

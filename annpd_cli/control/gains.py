@@ -11,8 +11,7 @@ The control signal ``u`` of each axis is a desired acceleration in m/s² in loca
 inverse unit written with ``per_``: ``kp_per_s2`` ((m/s²) per m), ``kd_per_s`` ((m/s²) per m/s),
 ``ki_per_s3`` ((m/s²) per m·s), the learning rate's rate ``gamma_per_s2`` (α̇ = 2γ|u_PD|) and leak
 ``alpha_leak_per_s``; the learning rate ``alpha*_mps3`` is in m/s³ and the weight bound in m/s²
-(|u_ANN| never exceeds it). Gains files with the former names (``FORMER_FIELD_NAMES``) still load,
-with a warning.
+(|u_ANN| never exceeds it).
 
 The authors' unitless gains (andriyukr/controllers ``cfg/setPID.cfg``, ``cfg/setANN.cfg``) are
 converted, not tuned (docs/gains.md, "Converting the authors' gains"): their u tilts the vehicle by
@@ -33,7 +32,6 @@ held-out seeds 11-20, missions/dash.toml), and everything else that was tried, a
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 GRAVITY_MPS2 = 9.80665
@@ -265,49 +263,3 @@ def controller_of(gains: ControllerGains) -> str:
     if isinstance(gains, PidPosGains):
         return "pid"
     return "fcu"
-
-
-FORMER_FIELD_NAMES: dict[str, str] = {
-    "kp_s2": "kp_per_s2",
-    "kd_s": "kd_per_s",
-    "ki_s3": "ki_per_s3",
-    "gamma_ps2": "gamma_per_s2",
-}
-"""Former field name -> current name, for gains files and meta.json written before the ``_per_`` rule."""
-
-
-class FormerNameClash(ValueError):
-    """A table names one field twice: by its current name and by its former name.
-
-    ``field`` is the dotted current name, ``former`` the dotted former one.
-    """
-
-    def __init__(self, field: str, former: str) -> None:
-        super().__init__(f"also given by its former name {former}: keep one")
-        self.field = field
-        self.former = former
-
-
-def with_current_field_names(
-    table: Mapping[str, object], prefix: str = "", on_rename: Callable[[str, str], None] | None = None
-) -> dict[str, object]:
-    """``table`` (the fields of a gains class, nested tables as mappings) with every former field
-    name of ``FORMER_FIELD_NAMES`` replaced by its current name, in place in the key order.
-
-    ``on_rename(former, current)`` is called for each, both dotted and after ``prefix``.
-
-    Raises:
-        FormerNameClash: a table holds a field under both names.
-    """
-    renamed: dict[str, object] = {}
-    for key, value in table.items():
-        current = FORMER_FIELD_NAMES.get(key, key)
-        if current != key:
-            if current in table:
-                raise FormerNameClash(f"{prefix}{current}", f"{prefix}{key}")
-            if on_rename is not None:
-                on_rename(f"{prefix}{key}", f"{prefix}{current}")
-        if isinstance(value, Mapping):
-            value = with_current_field_names(value, f"{prefix}{key}.", on_rename)
-        renamed[current] = value
-    return renamed

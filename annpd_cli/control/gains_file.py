@@ -14,13 +14,7 @@ names, nested tables for the nested dataclasses, for example::
 PID_FCU's file names PX4 parameters (``controller = "fcu"``, ``MPC_XY_P = 1.2``). Every field not
 named keeps its documented default. Unknown keys, wrong types, non-finite or negative numbers,
 unknown choices and combinations that the controllers refuse are all a ``GainsError`` naming the
-file, the line and the field. The former names of renamed fields (``kp_s2``, ``gamma_ps2``, ...:
-``gains.FORMER_FIELD_NAMES``) are still read, each with a one-line warning through ``warn``.
-
-A file without ``controller`` is the former shared format (one set for ANN-PD and PID_pos): it
-still loads, with a warning saying how it is read (``SHARED_FORMAT_READING``): ANN-PD takes its
-``xy`` and ``z`` kp and kd, ``ann_xy``, ``ann_z`` and ``attitude``; PID_pos takes ``xy``, ``z``,
-``integrator``, ``integral_limit_mps2`` and ``attitude``; PID_FCU nothing.
+file, the line and the field.
 """
 
 from __future__ import annotations
@@ -40,10 +34,8 @@ from annpd_cli.control.gains import (
     AnnParams,
     AttitudeParams,
     ControllerGains,
-    FormerNameClash,
     PidPosGains,
     controller_of,
-    with_current_field_names,
 )
 from annpd_cli.control.pid import INTEGRATORS, PidAxis
 from annpd_cli.files import parse_toml, read_settings_text
@@ -55,21 +47,10 @@ if TYPE_CHECKING:
 
 _Params = TypeVar("_Params", bound="DataclassInstance")
 _Scalar = bool | float | int | str
-Warn = Callable[[str], None]
 
 CONTROLLER_KEY = "controller"
 """The top-level key that says whose gains a file holds (``"annpd"``, ``"pid"`` or ``"fcu"``)."""
 
-SHARED_FORMAT_READING = (
-    "a shared gains file of the former format (no controller key): ANN-PD reads its xy and z kp_per_s2 and "
-    "kd_per_s, ann_xy, ann_z and attitude; PID_pos reads xy, z, integrator, integral_limit_mps2 and attitude; "
-    'PID_FCU nothing. Write one file per controller, with controller = "annpd", "pid" or "fcu" (docs/gains.md)'
-)
-"""The warning for a file of the former shared format (after ``"{path}: "``)."""
-
-_SHARED_KEYS = ("xy", "z", "ann_xy", "ann_z", "attitude", "integrator", "integral_limit_mps2")
-_SHARED_ANNPD_KEYS = ("xy", "z", "ann_xy", "ann_z", "attitude")
-_SHARED_PID_KEYS = ("xy", "z", "integrator", "integral_limit_mps2", "attitude")
 # Fields whose value is one of a fixed set of names.
 _CHOICES = {"integrator": INTEGRATORS, "mapping": MAPPINGS, "hidden": HIDDEN_LAYERS}
 # A hover thrust inside PX4's MPC_THR_HOVER range, only to dry-build the attitude mapping.
@@ -87,67 +68,49 @@ class GainsError(FileFieldError):
     """
 
 
-def load_gains(path: str | Path, controller: str, warn: Warn | None = None) -> ControllerGains:
+def load_gains(path: str | Path, controller: str) -> ControllerGains:
     """``controller``'s gains from the file at ``path`` (see the module docstring).
 
     Raises:
         GainsError: as ``load_gains_file``, and for a file that holds another controller's gains.
     """
-    gains, lines = _load(path, warn)
-    if controller not in gains:
-        other = ", ".join(gains)
+    gains, lines = _load(path)
+    if controller_of(gains) != controller:
         raise GainsError(
-            str(path), lines.get(CONTROLLER_KEY), CONTROLLER_KEY, f"the file holds {other} gains, not {controller}'s"
+            str(path),
+            lines.get(CONTROLLER_KEY),
+            CONTROLLER_KEY,
+            f"the file holds {controller_of(gains)} gains, not {controller}'s",
         )
-    return gains[controller]
+    return gains
 
 
-def load_gains_file(path: str | Path, warn: Warn | None = None) -> dict[str, ControllerGains]:
-    """The gains a file sets, by controller: one entry for a file that names its controller, and
-    ``annpd``, ``pid`` and ``fcu`` for a file of the former shared format (``warn`` gets one line
-    saying how it is read).
+def load_gains_file(path: str | Path) -> ControllerGains:
+    """The gains a file sets, of the controller it names (``gains.controller_of`` tells which).
 
-    A field given by its former name (``gains.FORMER_FIELD_NAMES``) is read under its current one,
-    and ``warn`` (if given) gets one line for it: ``"{path}:{line}: {former}: former name of
-    {current}, read as {current}"``.
-
-    Raises ``GainsError`` for a missing or unreadable file, a TOML syntax error, an unknown
-    controller or key, a value of the wrong type (a table for a scalar or the reverse, a string for
-    a number, a boolean for anything but a flag, a number for a flag, a float for an int), a
-    non-finite or negative number (every gain, limit and rate here is ≥ 0), an unknown choice, a
-    field given under both its current and its former name, or a combination the controllers
-    refuse (e.g. α0 > α_max, or a tilt limit ≥ 90°).
+    Raises ``GainsError`` for a missing or unreadable file, a TOML syntax error, a missing or
+    unknown controller, an unknown key, a value of the wrong type (a table for a scalar or the
+    reverse, a string for a number, a boolean for anything but a flag, a number for a flag, a float
+    for an int), a non-finite or negative number (every gain, limit and rate here is ≥ 0), an
+    unknown choice, or a combination the controllers refuse (e.g. α0 > α_max, or a tilt limit ≥ 90°).
     """
-    return _load(path, warn)[0]
+    return _load(path)[0]
 
 
-def _load(path: str | Path, warn: Warn | None) -> tuple[dict[str, ControllerGains], Mapping[str, int]]:
+def _load(path: str | Path) -> tuple[ControllerGains, Mapping[str, int]]:
     """``load_gains_file`` and the line of each dotted field of the file."""
     name = str(path)
     text = read_settings_text(path, GainsError)
     document = parse_toml(text, name, GainsError)
     lines = locate_lines(text)
-
-    def renamed(former: str, current: str) -> None:
-        if warn is not None:
-            line = lines.get(former)
-            warn(f"{name if line is None else f'{name}:{line}'}: {former}: former name of {current}, read as {current}")
-
     error = _error_at(name, lines)
-    try:
-        current_document = with_current_field_names(document, on_rename=renamed)
-    except FormerNameClash as exc:
-        raise error(exc.field, str(exc)) from None
-    if CONTROLLER_KEY not in current_document:
-        shared = _shared_format(current_document, error)
-        if warn is not None:
-            warn(f"{name}: {SHARED_FORMAT_READING}")
-        return shared, lines
-    controller = current_document.pop(CONTROLLER_KEY)
+    choices = ", ".join(GAINS_BY_CONTROLLER)
+    if CONTROLLER_KEY not in document:
+        raise error(CONTROLLER_KEY, f"missing: say whose gains the file holds, one of {choices}")
+    controller = document.pop(CONTROLLER_KEY)
     if not isinstance(controller, str) or controller not in GAINS_BY_CONTROLLER:
-        choices = ", ".join(GAINS_BY_CONTROLLER)
         raise error(CONTROLLER_KEY, f"must be one of {choices}, got {_toml_type(controller)} {controller!r}")
-    return {controller: _override(GAINS_BY_CONTROLLER[controller](), current_document, "", error)}, lines
+    return _override(GAINS_BY_CONTROLLER[controller](), document, "", error), lines
 
 
 def gains_with(
@@ -231,29 +194,6 @@ def _error_at(name: str, lines: Mapping[str, int]) -> Callable[[str, str], Gains
         return GainsError(name, lines.get(field), field, message)
 
     return error
-
-
-def _shared_format(
-    document: Mapping[str, object], error: Callable[[str, str], GainsError]
-) -> dict[str, ControllerGains]:
-    """The gains of each controller from a file of the former shared format."""
-    for key in document:
-        if key not in _SHARED_KEYS:
-            raise error(key, f"unknown key; expected controller or one of {', '.join(_SHARED_KEYS)}")
-    annpd_part: dict[str, object] = {}
-    for key in _SHARED_ANNPD_KEYS:
-        if key not in document:
-            continue
-        value = document[key]
-        if key in ("xy", "z") and isinstance(value, Mapping):
-            value = {k: v for k, v in value.items() if k != "ki_per_s3"}  # ANN-PD has no integral
-        annpd_part[key] = value
-    pid_part = {key: document[key] for key in _SHARED_PID_KEYS if key in document}
-    return {
-        "annpd": _override(GAINS_BY_CONTROLLER["annpd"](), annpd_part, "", error),
-        "pid": _override(GAINS_BY_CONTROLLER["pid"](), pid_part, "", error),
-        "fcu": GAINS_BY_CONTROLLER["fcu"](),
-    }
 
 
 def _override(

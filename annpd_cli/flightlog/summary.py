@@ -3,14 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from annpd_cli.control.gains import FormerNameClash, with_current_field_names
-from annpd_cli.flightlog.errors import FlightLogError
 from annpd_cli.flightlog.meta import load_meta_json
 from annpd_cli.flightlog.metrics import (
     ABORT_EVENTS,
@@ -35,41 +32,21 @@ from annpd_cli.flightlog.reader import FlightRows, read_flight_csv
 from annpd_cli.flightlog.writer import FLIGHT_CSV, META_JSON
 
 
-def read_meta(log_dir: Path | str, warn: Callable[[str], None] | None = None) -> dict[str, Any]:
+def read_meta(log_dir: Path | str) -> dict[str, Any]:
     """The meta.json of a log directory (see ``FlightLog.create`` for its keys), checked as
-    ``flightlog.meta`` says (raises :class:`FlightLogError` naming meta.json and the key).
-
-    ``controller_gains`` comes with the current field names: a log written before the ``_per_``
-    rule (``kp_s2``, ``gamma_ps2``, ...: ``control.gains.FORMER_FIELD_NAMES``) is read under the
-    new names, and ``warn`` (if given) gets one line per former name: ``"{meta.json path}:
-    controller_gains.xy.kp_s2: former name of controller_gains.xy.kp_per_s2, read as ..."``.
-    """
-    path = Path(log_dir) / META_JSON
-    meta = load_meta_json(path)
-    gains = meta.get("controller_gains")
-    if isinstance(gains, dict):
-
-        def renamed(former: str, current: str) -> None:
-            if warn is not None:
-                warn(f"{path}: {former}: former name of {current}, read as {current}")
-
-        try:
-            meta["controller_gains"] = with_current_field_names(gains, "controller_gains.", renamed)
-        except FormerNameClash as exc:
-            raise FlightLogError(str(path), None, exc.field, str(exc)) from None
-    return meta
+    ``flightlog.meta`` says (raises :class:`FlightLogError` naming meta.json and the key)."""
+    return load_meta_json(Path(log_dir) / META_JSON)
 
 
 def build_summary(
     log_dir: Path | str,
     params: MetricsParams = DEFAULT_METRICS_PARAMS,
-    warn: Callable[[str], None] | None = None,
     rows: FlightRows | None = None,
 ) -> dict[str, Any]:
     """Recompute the summary of the flight logged in ``log_dir`` (schema: issue 4, "Logs").
 
-    ``warn`` gets the warnings of ``read_meta`` (one line each). ``rows``: the log's flight.csv
-    rows if already at hand (``FlightLog.rows_written`` of the flight just flown), else it is read.
+    ``rows``: the log's flight.csv rows if already at hand (``FlightLog.rows_written`` of the flight
+    just flown), else it is read.
 
     Verdicts:
 
@@ -106,7 +83,7 @@ def build_summary(
     neither).
     """
     log_dir = Path(log_dir)
-    meta = read_meta(log_dir, warn)
+    meta = read_meta(log_dir)
     if rows is None:
         rows = read_flight_csv(log_dir / FLIGHT_CSV)
     touchdown = touchdown_index(rows, params)

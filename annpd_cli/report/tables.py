@@ -86,21 +86,19 @@ def report(
     out_dir: Path | str | None = None,
     dpi: int = 100,
     params: MetricsParams = DEFAULT_METRICS_PARAMS,
-    warn: Callable[[str], None] | None = None,
 ) -> tuple[list[dict[str, Any]], Table]:
     """Metrics and figures of logged flights, for ``annpd report LOGDIR...``.
 
     Recomputes every summary from flight.csv and meta.json (``build_summary``; works on a log
     without summary.json or cut short by a kill), writes the figures (``write_figures``) into
     ``out_dir`` (default ``default_report_dir``) and returns the summaries with a table whose
-    caption names the figure folder; ``warn`` gets the one-line warnings of reading each meta.json
-    (``flightlog.read_meta``). Raises ValueError without log directories.
+    caption names the figure folder. Raises ValueError without log directories.
     """
     if not log_dirs:
         raise ValueError("report needs at least one log directory")
     from annpd_cli.report.figures import write_figures  # matplotlib: only when figures are drawn
 
-    summaries = [build_summary(log_dir, params, warn) for log_dir in log_dirs]
+    summaries = [build_summary(log_dir, params) for log_dir in log_dirs]
     figure_dir = Path(out_dir) if out_dir is not None else default_report_dir(log_dirs)
     write_figures(log_dirs, figure_dir, dpi=dpi, params=params)
     table = summary_table(summaries, title=f"Mission '{summaries[0]['mission']}'")
