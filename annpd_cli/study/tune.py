@@ -186,7 +186,6 @@ def run_tune(setup: TuneSetup, study: Any, engine: Engine, on_flight: OnFlight |
     parallel = max(1, math.ceil(engine.slots / len(setup.seeds)))
     running: dict[int, _TrialRun] = {}
     failed_here = 0
-    last_error = ""
 
     def done_count() -> int:
         return len(study.get_trials(deepcopy=False, states=(complete,)))
@@ -194,42 +193,15 @@ def run_tune(setup: TuneSetup, study: Any, engine: Engine, on_flight: OnFlight |
     try:
         while done_count() < setup.trials or running:
             while len(running) < parallel and done_count() + len(running) < setup.trials:
-                trial = study.ask(distributions)
-                try:
-                    gains = gains_with(setup.controller, trial.params, str(setup.space.path))
-                except GainsError as exc:
-                    trial.set_user_attr("refused", exc.message)
-                    study.tell(trial, FAILED_FLIGHT_SCORE_M)
-                    continue
-                text = dump_gains(gains, comment=f"annpd tune: trial {trial.number}")
-                trial_dir = f"trials/{trial.number:04d}"
-                write_text_atomically(setup.out_dir / trial_dir / "gains.toml", text)
-                running[trial.number] = _TrialRun(trial, text)
-                for seed in setup.seeds:
-                    tag = f"{trial.number}/{seed}"
-                    engine.submit(_flight(setup, text, seed, tag, f"{trial_dir}/{setup.controller}-s{seed}"))
+                _start_trial(setup, study, distributions, engine, running)
             for flown in engine.wait():
                 if on_flight is not None:
                     on_flight(flown)
-                number, _, seed_text = flown.flight.tag.partition("/")
-                run = running[int(number)]
-                run.summaries[int(seed_text)] = flown.summary
-                if flown.summary is None:
-                    run.errors.append(f"seed {seed_text}: {flown.error}")
-                if len(run.summaries) < len(setup.seeds):
-                    continue
-                del running[int(number)]
-                if run.errors:
-                    run.trial.set_user_attr("errors", run.errors)
-                    study.tell(run.trial, state=optuna.trial.TrialState.FAIL)
+                error = _record_flight(setup, study, running, flown)
+                if error is not None:
                     failed_here += 1
-                    last_error = run.errors[0]
                     if failed_here > setup.trials:
-                        raise TuneError(f"{failed_here} trials failed to fly; the last: {last_error}")
-                    continue
-                stats = _scores(run.summaries, setup.seeds)
-                run.trial.set_user_attr("train", stats)
-                study.tell(run.trial, stats["mean"])
+                        raise TuneError(f"{failed_here} trials failed to fly; the last: {error}")
     except KeyboardInterrupt:
         engine.cancel()
         raise TuneInterrupted(
@@ -237,6 +209,50 @@ def run_tune(setup: TuneSetup, study: Any, engine: Engine, on_flight: OnFlight |
             "run it again to resume"
         ) from None
     return _finish(setup, study, engine, on_flight)
+
+
+def _start_trial(
+    setup: TuneSetup, study: Any, distributions: dict[str, Any], engine: Engine, running: dict[int, _TrialRun]
+) -> None:
+    """Ask ``study`` for a trial: gains the controllers refuse get the failed flight's score at once;
+    others are written to the trial's folder and flown on every training seed (``running``)."""
+    trial = study.ask(distributions)
+    try:
+        gains = gains_with(setup.controller, trial.params, str(setup.space.path))
+    except GainsError as exc:
+        trial.set_user_attr("refused", exc.message)
+        study.tell(trial, FAILED_FLIGHT_SCORE_M)
+        return
+    text = dump_gains(gains, comment=f"annpd tune: trial {trial.number}")
+    trial_dir = f"trials/{trial.number:04d}"
+    write_text_atomically(setup.out_dir / trial_dir / "gains.toml", text)
+    running[trial.number] = _TrialRun(trial, text)
+    for seed in setup.seeds:
+        tag = f"{trial.number}/{seed}"
+        engine.submit(_flight(setup, text, seed, tag, f"{trial_dir}/{setup.controller}-s{seed}"))
+
+
+def _record_flight(setup: TuneSetup, study: Any, running: dict[int, _TrialRun], flown: FlownFlight) -> str | None:
+    """Record a training flight of a trial in ``running``; with its last seed in, tell ``study`` the
+    trial's score, or that it failed. Returns the failed trial's first error, else None."""
+    import optuna
+
+    number, _, seed_text = flown.flight.tag.partition("/")
+    run = running[int(number)]
+    run.summaries[int(seed_text)] = flown.summary
+    if flown.summary is None:
+        run.errors.append(f"seed {seed_text}: {flown.error}")
+    if len(run.summaries) < len(setup.seeds):
+        return None
+    del running[int(number)]
+    if run.errors:
+        run.trial.set_user_attr("errors", run.errors)
+        study.tell(run.trial, state=optuna.trial.TrialState.FAIL)
+        return run.errors[0]
+    stats = _scores(run.summaries, setup.seeds)
+    run.trial.set_user_attr("train", stats)
+    study.tell(run.trial, stats["mean"])
+    return None
 
 
 def _finish(setup: TuneSetup, study: Any, engine: Engine, on_flight: OnFlight | None) -> dict[str, Any]:
