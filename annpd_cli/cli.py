@@ -652,9 +652,9 @@ def tune_command(
     except CompareError as exc:
         raise CliError(str(exc), EXIT_BAD_INPUT) from None
     try:
-        holdout_seeds = parse_seeds(holdout)
+        holdout_seeds = parse_seeds(holdout, "--holdout")
     except CompareError as exc:
-        raise CliError(str(exc).replace("--seeds", "--holdout", 1), EXIT_BAD_INPUT) from None
+        raise CliError(str(exc), EXIT_BAD_INPUT) from None
     try:
         space = load_space(params, controller)
         mission, bundle = read_bundle(mission_file)

@@ -55,21 +55,23 @@ class CompareError(ValueError):
     """Bad compare arguments; the message is one line."""
 
 
-def parse_seeds(text: str) -> list[int]:
-    """Seeds from ``"1-10"``, ``"3"`` or ``"1,4,7-9"``.
+def parse_seeds(text: str, option: str | None = "--seeds") -> list[int]:
+    """Seeds from ``"1-10"``, ``"3"`` or ``"1,4,7-9"``; an error names ``option`` and the text
+    (None: the text alone, for a file's field that names itself).
 
     Raises:
         CompareError: not of that form, or empty.
     """
+    named = f"{option} {text!r}" if option else repr(text)
     seeds: list[int] = []
     for part in text.split(","):
         first, dash, last = part.strip().partition("-")
         try:
             low, high = int(first), int(last if dash else first)
         except ValueError:
-            raise CompareError(f"--seeds {text!r}: use a list such as 1-10 or 1,3,5") from None
+            raise CompareError(f"{named}: use a list such as 1-10 or 1,3,5") from None
         if high < low:
-            raise CompareError(f"--seeds {text!r}: range {part.strip()!r} runs backwards")
+            raise CompareError(f"{named}: range {part.strip()!r} runs backwards")
         seeds.extend(range(low, high + 1))
     return list(dict.fromkeys(seeds))
 

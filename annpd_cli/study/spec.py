@@ -170,9 +170,9 @@ def _seeds(data: Mapping[str, Any], error: _Error) -> tuple[int, ...]:
     value = data.get("seeds")
     if isinstance(value, str):
         try:
-            seeds = parse_seeds(value)
+            seeds = parse_seeds(value, option=None)
         except CompareError as exc:
-            raise error("seeds", str(exc).removeprefix("--seeds ")) from None
+            raise error("seeds", str(exc)) from None
     elif isinstance(value, list) and value:
         for number, item in enumerate(value, start=1):
             if isinstance(item, bool) or not isinstance(item, int):
