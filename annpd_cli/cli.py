@@ -1,4 +1,9 @@
-"""The ``annpd`` command line: a thin typer shell over the packages of ``annpd_cli``.
+"""The ``annpd`` command line: a thin typer shell that parses the options and prints the results.
+
+What a command checks and builds from its options lives in ``annpd_cli.commands`` (one module per
+command family), what it does in the packages. A command returns its work instead of doing it:
+:func:`main` runs it outside typer, which would turn Ctrl-C into an exit of its own, so that every
+error, Ctrl-C included, meets the one table from error class to exit status (``exit_statuses``).
 
 Exit status: 0 done; 1 the flight or command did not succeed; 2 bad input (file, option, URL);
 3 the link to the vehicle was lost or never came up; 130 interrupted (Ctrl-C).
@@ -13,22 +18,24 @@ import sys
 from collections.abc import Callable
 from contextlib import AbstractContextManager, nullcontext
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
-from typer.exceptions import TyperException
 
 if TYPE_CHECKING:  # the commands import what they need when they run: `annpd --help` stays fast
-    from .control import ControllerGains
+    from .commands.compare import CompareOptions
     from .flight.fly import FlightOutcome, FlyOptions
     from .flight.view import FlightView
-    from .mission import Mission
+    from .study.engine import Engine
 
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_LINK = 3
 EXIT_INTERRUPTED = 130
+
+Work = Callable[[], None]
+"""What a command returns: its work, run by ``main``."""
 
 app = typer.Typer(
     name="annpd",
@@ -46,6 +53,32 @@ err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 # Tables on stdout: a pipe or a file gets 120 columns, not rich's 80, so Table 1 stays readable.
 TABLE_WIDTH_NOT_A_TTY = 120
 
+# The options that several commands share.
+MissionFile = Annotated[Path, typer.Argument(help="Mission TOML file.")]
+SigningKey = Annotated[
+    Path | None,
+    typer.Option(
+        "--signing-key",
+        help="MAVLink 2 signing key file (32 bytes, 64 hex digits, or a passphrase hashed with SHA-256 as "
+        "MAVProxy does).",
+    ),
+]
+RequireSigning = Annotated[
+    bool,
+    typer.Option(
+        "--require-signing", help="With --signing-key: refuse a vehicle whose messages are not signed with it."
+    ),
+]
+Ray = Annotated[
+    str | None,
+    typer.Option("--ray", help="auto: start a local Ray instance; HOST:PORT or ray://HOST:PORT: join that cluster."),
+]
+
+
+def _out(default: str) -> Any:
+    """``--out FOLDER``, its help naming the ``default`` folder."""
+    return typer.Option("--out", help=f"Output folder (default: {default}).")
+
 
 def _stdout_console() -> Console:
     console = Console(highlight=False)
@@ -54,12 +87,16 @@ def _stdout_console() -> Console:
     return console
 
 
-class CliError(Exception):
-    """A one-line error and the exit status that goes with it."""
+def _warn(text: str) -> None:
+    """A warning: one line on stderr, whatever ``--quiet`` says."""
+    err_console.print(f"warning: {text}", markup=False)
 
-    def __init__(self, message: str, status: int) -> None:
-        super().__init__(message)
-        self.status = status
+
+def _say(quiet: bool) -> Callable[[str], None]:
+    """Where progress lines go: stderr, or nowhere with ``--quiet``."""
+    if quiet:
+        return lambda text: None
+    return lambda text: err_console.print(text, markup=False)
 
 
 def _print_version(value: bool) -> None:
@@ -85,186 +122,97 @@ def _root(
     """ANN-assisted PD position control for multirotors over MAVLink offboard."""
 
 
-def _load_mission(path: Path) -> Mission:
-    from .mission import MissionError, load_mission
-
-    try:
-        return load_mission(path)
-    except MissionError as exc:
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-
-
-def _warn(text: str) -> None:
-    """A warning: one line on stderr, whatever ``--quiet`` says."""
-    err_console.print(f"warning: {text}", markup=False)
-
-
-def _load_gains(path: Path | None, controller: str) -> ControllerGains | None:
-    """``controller``'s gains from ``--gains FILE`` (None without one)."""
-    if path is None:
-        return None
-    from .control import GainsError, load_gains
-
-    try:
-        return load_gains(path, controller)
-    except GainsError as exc:
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-
-
-def _load_key(path: Path | None, require_signing: bool) -> bytes | None:
-    from .link import SigningKeyError, load_signing_key
-
-    if path is None:
-        if require_signing:
-            raise CliError("--require-signing needs --signing-key FILE", EXIT_BAD_INPUT)
-        return None
-    try:
-        return load_signing_key(path)
-    except SigningKeyError as exc:
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-
-
-def _parse_speed(speed: str) -> str:
-    if speed == "max":
-        return speed
-    try:
-        value = float(speed)
-    except ValueError:
-        raise CliError(f"--speed {speed!r}: use 1, a factor such as 10, or max", EXIT_BAD_INPUT) from None
-    if not value > 0:
-        raise CliError(f"--speed {speed!r}: the factor must be positive", EXIT_BAD_INPUT)
-    return speed
-
-
-@app.command("fly")
-def fly_command(
-    mission_file: Path = typer.Argument(..., help="Mission TOML file."),
-    connect: str | None = typer.Option(
-        None,
+# annpd fly's own options.
+FlyConnect = Annotated[
+    str | None,
+    typer.Option(
         "--connect",
         help="Autopilot URL (udpin://0.0.0.0:14540, udpout://, tcpout://, serial:///dev/ttyACM0:921600 or "
         "pymavlink style). Without it the built-in vehicle is started.",
     ),
-    controller: str = typer.Option(
-        "annpd",
-        "--controller",
-        help="annpd (ANN-PD), pid (PID_pos) or fcu (PID_FCU: the autopilot's position controller).",
+]
+FlyController = Annotated[
+    str,
+    typer.Option(
+        "--controller", help="annpd (ANN-PD), pid (PID_pos) or fcu (PID_FCU: the autopilot's position controller)."
     ),
-    speed: str = typer.Option(
-        "1", "--speed", help="Built-in vehicle only: 1 (real time), a factor N, or max (lockstep)."
+]
+FlySpeed = Annotated[
+    str, typer.Option("--speed", help="Built-in vehicle only: 1 (real time), a factor N, or max (lockstep).")
+]
+FlyInstance = Annotated[
+    int | None,
+    typer.Option(
+        "--instance", help="Built-in vehicle only: PX4 SITL instance (ports +N). Default: the first free one."
     ),
-    instance: int | None = typer.Option(
-        None, "--instance", help="Built-in vehicle only: PX4 SITL instance (ports +N). Default: the first free one."
-    ),
-    seed: int | None = typer.Option(None, "--seed", help="Overrides the mission's \\[vehicle] seed."),
-    log_dir: Path = typer.Option(Path("logs"), "--log-dir", help="Where the flight's log folder goes."),
-    json_out: bool = typer.Option(False, "--json", help="Print summary.json last on stdout."),
-    quiet: bool = typer.Option(False, "--quiet", help="Only the result."),
-    yes: bool = typer.Option(
-        False, "--yes", help="Arm a real vehicle without asking (needed when standard input is not a terminal)."
-    ),
-    signing_key: Path | None = typer.Option(
-        None,
-        "--signing-key",
-        help="MAVLink 2 signing key file (32 bytes, 64 hex digits, or a passphrase hashed with SHA-256 as "
-        "MAVProxy does).",
-    ),
-    require_signing: bool = typer.Option(
-        False, "--require-signing", help="With --signing-key: refuse a vehicle whose messages are not signed with it."
-    ),
-    gains: Path | None = typer.Option(
-        None,
+]
+FlyYes = Annotated[
+    bool,
+    typer.Option("--yes", help="Arm a real vehicle without asking (needed when standard input is not a terminal)."),
+]
+FlyGains = Annotated[
+    Path | None,
+    typer.Option(
         "--gains",
         help="The flown controller's gains file (TOML, docs/gains.md), e.g. a tune's best-gains.toml. "
         "PID_FCU's (PX4 parameters) apply to the built-in vehicle only.",
     ),
-    set_params: bool = typer.Option(
-        False,
+]
+FlySetParams = Annotated[
+    bool,
+    typer.Option(
         "--set-params",
-        help="Real vehicle: set the mission's [autopilot] params that differ for the flight, and restore them after "
+        help="Real vehicle: set the mission's \\[autopilot] params that differ for the flight, and restore them after "
         "(the built-in vehicle always gets them).",
     ),
-) -> None:
+]
+
+
+@app.command("fly")
+def fly_command(
+    mission_file: MissionFile,
+    connect: FlyConnect = None,
+    controller: FlyController = "annpd",
+    speed: FlySpeed = "1",
+    instance: FlyInstance = None,
+    seed: Annotated[int | None, typer.Option("--seed", help="Overrides the mission's \\[vehicle] seed.")] = None,
+    log_dir: Annotated[Path, typer.Option("--log-dir", help="Where the flight's log folder goes.")] = Path("logs"),
+    json_out: Annotated[bool, typer.Option("--json", help="Print summary.json last on stdout.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", help="Only the result.")] = False,
+    yes: FlyYes = False,
+    signing_key: SigningKey = None,
+    require_signing: RequireSigning = False,
+    gains: FlyGains = None,
+    set_params: FlySetParams = False,
+) -> Work:
     """Fly a mission on the built-in vehicle or a real PX4."""
-    speed = _check_fly_arguments(controller, speed, instance, connect)
-    options = _fly_options(
-        mission_file, controller, connect, speed, instance, seed, log_dir, yes, signing_key, require_signing, gains
-    )
-    options.set_params = set_params
-    outcome = _fly(options, quiet)
-    _print_flight(outcome.summary, outcome.log_dir, json_out)
+    from .commands.fly import fly_options
 
-
-def _check_fly_arguments(controller: str, speed: str, instance: int | None, connect: str | None) -> str:
-    """The options ``annpd fly`` can check without reading a file; returns the checked ``--speed``."""
-    from .control import CONTROLLER_IDS
-    from .link import LinkUrlError, parse_url
-
-    if controller not in CONTROLLER_IDS:
-        raise CliError(f"--controller {controller!r}: choose one of {', '.join(CONTROLLER_IDS)}", EXIT_BAD_INPUT)
-    speed = _parse_speed(speed)
-    if instance is not None and not 0 <= instance <= 9:
-        raise CliError(f"--instance {instance}: PX4 SITL instances are 0-9", EXIT_BAD_INPUT)
-    if connect is not None:
-        if speed != "1" or instance is not None:
-            raise CliError(
-                "--speed and --instance apply to the built-in vehicle only, not with --connect", EXIT_BAD_INPUT
-            )
-        try:
-            parse_url(connect)
-        except LinkUrlError as exc:
-            raise CliError(f"--connect: {exc}", EXIT_BAD_INPUT) from None
-    return speed
-
-
-def _fly_options(
-    mission_file: Path,
-    controller: str,
-    connect: str | None,
-    speed: str,
-    instance: int | None,
-    seed: int | None,
-    log_dir: Path,
-    yes: bool,
-    signing_key: Path | None,
-    require_signing: bool,
-    gains: Path | None,
-) -> FlyOptions:
-    """Read the key, the gains and the mission (in that order: the first bad file is the error)."""
-    from .control import FcuGains
-    from .flight.fly import FlyOptions
-
-    key = _load_key(signing_key, require_signing)
-    controller_gains = _load_gains(gains, controller)
-    if connect is not None and isinstance(controller_gains, FcuGains) and controller_gains.px4_params():
-        raise CliError(
-            f"--gains {gains}: PID_FCU's gains are PX4 parameters set on the built-in vehicle; "
-            "on a real autopilot set them there",
-            EXIT_BAD_INPUT,
+    def work() -> None:
+        options = fly_options(
+            mission_file,
+            controller=controller,
+            connect=connect,
+            speed=speed,
+            instance=instance,
+            signing_key=signing_key,
+            require_signing=require_signing,
+            gains=gains,
+            seed=seed,
+            log_dir=log_dir,
+            yes=yes,
+            set_params=set_params,
         )
-    return FlyOptions(
-        mission=_load_mission(mission_file),
-        mission_path=mission_file,
-        controller=controller,
-        connect=connect,
-        speed=speed,
-        instance=instance,
-        seed=seed,
-        log_dir=log_dir,
-        yes=yes,
-        signing_key=key,
-        require_signing=require_signing,
-        gains=controller_gains,
-    )
+        outcome = _fly(options, quiet)
+        _print_flight(outcome.summary, outcome.log_dir, json_out)
+
+    return work
 
 
 def _fly(options: FlyOptions, quiet: bool) -> FlightOutcome:
-    """Fly with the live panel on a terminal (plain lines otherwise, nothing with ``--quiet``);
-    every way a flight can fail becomes a one-line ``CliError`` with its exit status."""
-    from .flight.builtin_vehicle import VehicleStartError
-    from .flight.fly import FlightAborted, FlightInterrupted, VehicleMismatch, fly
+    """Fly with the live panel on a terminal (plain lines otherwise, nothing with ``--quiet``)."""
+    from .commands.fly import fly
     from .flight.view import LiveView, PlainView
-    from .link import HeartbeatLost, LinkError, LinkTimeout, TransportError
 
     say = _say(quiet)
     view: FlightView | None = None
@@ -273,28 +221,8 @@ def _fly(options: FlyOptions, quiet: bool) -> FlightOutcome:
         view = display = LiveView(err_console, options.mission.name)
     elif not quiet:
         view = PlainView(say)
-    try:
-        with display:
-            return fly(options, say=say, confirm=_confirm, view=view, warn=_warn)
-    except FlightInterrupted as exc:
-        raise CliError(str(exc), EXIT_INTERRUPTED) from None
-    except VehicleMismatch as exc:  # the mission does not fit the vehicle: nothing was armed
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-    except KeyboardInterrupt:
-        raise CliError("interrupted before the flight began", EXIT_INTERRUPTED) from None
-    except (HeartbeatLost, LinkTimeout) as exc:
-        raise CliError(f"{exc}; the vehicle is left to its own failsafe", EXIT_LINK) from None
-    except (TransportError, VehicleStartError) as exc:
-        raise CliError(str(exc), EXIT_LINK if options.connect else EXIT_FAILED) from None
-    except (FlightAborted, LinkError) as exc:
-        raise CliError(str(exc), EXIT_FAILED) from None
-
-
-def _say(quiet: bool) -> Callable[[str], None]:
-    """Where ``annpd fly`` prints its progress lines: stderr, or nowhere with ``--quiet``."""
-    if quiet:
-        return lambda text: None
-    return lambda text: err_console.print(text, markup=False)
+    with display:
+        return fly(options, say=say, confirm=_confirm, view=view, warn=_warn)
 
 
 def _confirm(question: str) -> bool:
@@ -312,202 +240,193 @@ def _confirm(question: str) -> bool:
     return bool(typer.confirm(question, default=False, err=True))
 
 
+def _print_result(table: Any, line: str, result: Any, json_out: bool) -> None:
+    """A command's table and one line on stdout, then ``result`` as JSON with ``--json``."""
+    console = _stdout_console()
+    console.print(table)
+    console.print(line)
+    if json_out:
+        print(json.dumps(result))
+
+
 def _print_flight(summary: dict[str, Any], log_dir: Path, json_out: bool) -> None:
     """The flight's table and log folder on stdout (then summary.json with ``--json``); exit 1
     unless it completed without a crash."""
     from .report import summary_table
 
-    out = _stdout_console()
-    out.print(summary_table([summary]))
-    out.print(f"log: {log_dir}")
-    if json_out:
-        print(json.dumps(summary))
+    _print_result(summary_table([summary]), f"log: {log_dir}", summary, json_out)
     if not (summary.get("completed") and not summary.get("crashed")):
         raise typer.Exit(EXIT_FAILED)
 
 
 @fail_app.command("motor")
 def fail_motor_command(
-    motor: int = typer.Argument(
-        ...,
-        help="Motor number, 1 to the vehicle's motor count (CA_ROTOR_COUNT, else MAV_TYPE); on the built-in Y6 "
-        "1-6 in the paper's numbering.",
-    ),
-    connect: str = typer.Option(
-        "udpin://0.0.0.0:14550", "--connect", help="Vehicle URL (default: the ground-station port)."
-    ),
-    restore: bool = typer.Option(False, "--restore", help="Restore the motor instead of stopping it."),
-    sysid: int | None = typer.Option(None, "--sysid", help="Target system id (default: the first autopilot heard)."),
-    timeout_s: float = typer.Option(10.0, "--timeout", help="Seconds to wait for the vehicle's heartbeat."),
-    signing_key: Path | None = typer.Option(None, "--signing-key", help="MAVLink 2 signing key file (as annpd fly)."),
-    require_signing: bool = typer.Option(
-        False, "--require-signing", help="With --signing-key: refuse an unsigned vehicle."
-    ),
-) -> None:
+    motor: Annotated[
+        int,
+        typer.Argument(
+            help="Motor number, 1 to the vehicle's motor count (CA_ROTOR_COUNT, else MAV_TYPE); on the built-in Y6 "
+            "1-6 in the paper's numbering.",
+        ),
+    ],
+    connect: Annotated[
+        str, typer.Option("--connect", help="Vehicle URL (default: the ground-station port).")
+    ] = "udpin://0.0.0.0:14550",
+    restore: Annotated[bool, typer.Option("--restore", help="Restore the motor instead of stopping it.")] = False,
+    sysid: Annotated[
+        int | None, typer.Option("--sysid", help="Target system id (default: the first autopilot heard).")
+    ] = None,
+    timeout_s: Annotated[float, typer.Option("--timeout", help="Seconds to wait for the vehicle's heartbeat.")] = 10.0,
+    signing_key: SigningKey = None,
+    require_signing: RequireSigning = False,
+) -> Work:
     """Stop (or restore) one motor of a running vehicle with MAV_CMD_INJECT_FAILURE."""
-    from .failure import FailureRefused, MotorNotOnVehicle, inject_motor_failure
-    from .link import HeartbeatLost, LinkError, LinkTimeout, LinkUrlError, TransportError
+    from .commands.vehicle import fail_motor
 
-    if motor < 1:
-        raise CliError(f"motor {motor}: motors are numbered from 1", EXIT_BAD_INPUT)
-    key = _load_key(signing_key, require_signing)
-    try:
-        message = inject_motor_failure(
-            connect,
-            motor,
-            restore=restore,
-            target_system=sysid,
-            timeout_s=timeout_s,
-            warn=_warn,
-            signing_key=key,
-            require_signing=require_signing,
+    def work() -> None:
+        print(
+            fail_motor(
+                connect,
+                motor,
+                restore=restore,
+                sysid=sysid,
+                timeout_s=timeout_s,
+                warn=_warn,
+                signing_key=signing_key,
+                require_signing=require_signing,
+            )
         )
-    except LinkUrlError as exc:
-        raise CliError(f"--connect: {exc}", EXIT_BAD_INPUT) from None
-    except MotorNotOnVehicle as exc:
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-    except FailureRefused as exc:
-        raise CliError(str(exc), EXIT_FAILED) from None
-    except (TransportError, HeartbeatLost, LinkTimeout) as exc:
-        raise CliError(str(exc), EXIT_LINK) from None
-    except LinkError as exc:
-        raise CliError(str(exc), EXIT_FAILED) from None
-    print(message)
+
+    return work
 
 
 @mission_app.command("check")
 def mission_check_command(
-    mission_file: Path = typer.Argument(..., help="Mission TOML file."),
-    connect: str | None = typer.Option(
-        None,
-        "--connect",
-        help="Also check it against a running vehicle's limits (its PX4 parameters) at this URL, e.g. "
-        "udpin://0.0.0.0:14550.",
-    ),
-    strict: bool = typer.Option(False, "--strict", help="With --connect: exit 1 when there is any warning."),
-    timeout_s: float = typer.Option(10.0, "--timeout", help="With --connect: seconds to wait for the heartbeat."),
-    signing_key: Path | None = typer.Option(None, "--signing-key", help="MAVLink 2 signing key file (as annpd fly)."),
-    require_signing: bool = typer.Option(
-        False, "--require-signing", help="With --signing-key: refuse an unsigned vehicle."
-    ),
-) -> None:
+    mission_file: MissionFile,
+    connect: Annotated[
+        str | None,
+        typer.Option(
+            "--connect",
+            help="Also check it against a running vehicle's limits (its PX4 parameters) at this URL, e.g. "
+            "udpin://0.0.0.0:14550.",
+        ),
+    ] = None,
+    strict: Annotated[bool, typer.Option("--strict", help="With --connect: exit 1 when there is any warning.")] = False,
+    timeout_s: Annotated[
+        float, typer.Option("--timeout", help="With --connect: seconds to wait for the heartbeat.")
+    ] = 10.0,
+    signing_key: SigningKey = None,
+    require_signing: RequireSigning = False,
+) -> Work:
     """Validate a mission file: one line, exit 0 when it is good, 2 when not.
 
     With --connect, warnings (stderr) say phase by phase where it asks more than the vehicle
     allows; exit 0 with warnings (1 with --strict), 2 for what the vehicle cannot fly at all.
     """
-    mission = _load_mission(mission_file)
-    plan = mission.plan((0.0, 0.0, 0.0))
-    print(f"{mission_file}: ok: '{mission.name}', {len(plan.phases)} phases, {plan.duration_s:.1f} s")
-    if connect is None:
-        if strict:
-            raise CliError("--strict applies with --connect", EXIT_BAD_INPUT)
-        return
-    from .flight.vehicle_check import check_on_vehicle
-    from .link import HeartbeatLost, LinkError, LinkTimeout, LinkUrlError, TransportError
+    from .commands.vehicle import check_on_vehicle, check_strict
 
-    key = _load_key(signing_key, require_signing)
-    try:
+    def work() -> None:
+        from .commands.errors import BadInput, CommandFailed
+        from .mission import load_mission
+
+        check_strict(strict, connect)
+        mission = load_mission(mission_file)
+        plan = mission.plan((0.0, 0.0, 0.0))
+        print(f"{mission_file}: ok: '{mission.name}', {len(plan.phases)} phases, {plan.duration_s:.1f} s")
+        if connect is None:
+            return
         found = check_on_vehicle(
-            mission, connect, timeout_s=timeout_s, signing_key=key, require_signing=require_signing
+            mission, connect, timeout_s=timeout_s, signing_key=signing_key, require_signing=require_signing
         )
-    except LinkUrlError as exc:
-        raise CliError(f"--connect: {exc}", EXIT_BAD_INPUT) from None
-    except (TransportError, HeartbeatLost, LinkTimeout) as exc:
-        raise CliError(str(exc), EXIT_LINK) from None
-    except LinkError as exc:
-        raise CliError(str(exc), EXIT_FAILED) from None
-    print(found.vehicle_line)
-    for text in found.warnings:
-        _warn(text)
-    if found.errors:
+        print(found.vehicle_line)
+        for text in found.warnings:
+            _warn(text)
         for text in found.errors[:-1]:
             err_console.print(f"annpd: {text}", markup=False)
-        raise CliError(found.errors[-1], EXIT_BAD_INPUT)
-    if strict and found.warnings:
-        raise CliError(f"--strict: {len(found.warnings)} warnings against {connect}", EXIT_FAILED)
+        if found.errors:
+            raise BadInput(found.errors[-1])
+        if strict and found.warnings:
+            raise CommandFailed(f"--strict: {len(found.warnings)} warnings against {connect}")
+
+    return work
 
 
 @mission_app.command("show")
-def mission_show_command(mission_file: Path = typer.Argument(..., help="Mission TOML file.")) -> None:
+def mission_show_command(mission_file: MissionFile) -> Work:
     """Print a mission's phases, length, duration and peak speed."""
-    from .mission import describe
 
-    _stdout_console().print(describe(_load_mission(mission_file)))
+    def work() -> None:
+        from .mission import describe, load_mission
+
+        _stdout_console().print(describe(load_mission(mission_file)))
+
+    return work
 
 
 @app.command("compare")
 def compare_command(
-    mission_file: Path = typer.Argument(..., help="Mission TOML file."),
-    controllers: str = typer.Option("annpd,pid,fcu", "--controllers", help="Comma-separated: annpd, pid, fcu."),
-    seeds: str = typer.Option("1-10", "--seeds", help="Seeds: 1-10, 3, or 1,4,7-9."),
-    jobs: int = typer.Option(os.cpu_count() or 1, "--jobs", help="Flights in parallel (default: the number of cores)."),
-    speed: str = typer.Option("max", "--speed", help="The built-in vehicle's speed: max (lockstep), N or 1."),
-    out: Path | None = typer.Option(None, "--out", help="Output folder (default: logs/compare-<mission>)."),
-    json_out: bool = typer.Option(False, "--json", help="Print compare.json last on stdout."),
-    gains: list[str] = typer.Option(
-        [],
-        "--gains",
-        help="CONTROLLER=FILE: that controller's gains file (repeatable), e.g. annpd=tune/best-gains.toml. "
-        "A bare FILE is for the controller it names.",
-    ),
-) -> None:
+    mission_file: MissionFile,
+    controllers: Annotated[
+        str, typer.Option("--controllers", help="Comma-separated: annpd, pid, fcu.")
+    ] = "annpd,pid,fcu",
+    seeds: Annotated[str, typer.Option("--seeds", help="Seeds: 1-10, 3, or 1,4,7-9.")] = "1-10",
+    jobs: Annotated[
+        int, typer.Option("--jobs", help="Flights in parallel (default: the number of cores).")
+    ] = os.cpu_count() or 1,
+    speed: Annotated[
+        str, typer.Option("--speed", help="The built-in vehicle's speed: max (lockstep), N or 1.")
+    ] = "max",
+    out: Annotated[Path | None, _out("logs/compare-<mission>")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print compare.json last on stdout.")] = False,
+    gains: Annotated[
+        list[str],
+        typer.Option(
+            "--gains",
+            help="CONTROLLER=FILE: that controller's gains file (repeatable), e.g. annpd=tune/best-gains.toml. "
+            "A bare FILE is for the controller it names.",
+        ),
+    ] = [],  # noqa: B006 - typer reads the default, nothing changes it
+) -> Work:
     """Fly every controller × seed on the built-in vehicle and print Table 1 beside the paper's."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from .commands.compare import compare_options
 
-    from .compare import CompareError, compare_table, parse_gains_options, parse_seeds, run_compare
-    from .control import CONTROLLER_IDS, GainsError
-    from .flight.job import FlightResult
+    def work() -> None:
+        from .compare import compare_table
 
-    chosen = [c.strip() for c in controllers.split(",") if c.strip()]
-    unknown = [c for c in chosen if c not in CONTROLLER_IDS]
-    if unknown or not chosen:
-        raise CliError(f"--controllers {controllers!r}: choose from {', '.join(CONTROLLER_IDS)}", EXIT_BAD_INPUT)
-    if jobs < 1:
-        raise CliError(f"--jobs {jobs}: must be at least 1", EXIT_BAD_INPUT)
-    try:
-        seed_list = parse_seeds(seeds)
-    except CompareError as exc:
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-    speed = _parse_speed(speed)
-    try:  # each file checked once here, so that a bad file is one error, not one per flight
-        gains_paths = parse_gains_options(gains, chosen)
-    except (CompareError, GainsError) as exc:
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-    mission = _load_mission(mission_file)
-    out_dir = out if out is not None else Path("logs") / f"compare-{mission.name}"
-    total = len(chosen) * len(seed_list)
-    with Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=err_console,
-        transient=True,
-    ) as progress:
-        task = progress.add_task(f"flying {mission.name}", total=total)
-
-        def on_done(run: FlightResult) -> None:
-            progress.advance(task)
-            if run.error:
-                progress.console.print(f"{run.job.controller} seed {run.job.seed}: {run.error}", markup=False)
-
-        result = run_compare(
-            mission_file,
-            mission.name,
-            chosen,
-            seed_list,
-            jobs,
-            speed,
-            out_dir,
-            on_done=on_done,
-            gains_paths=gains_paths,
+        options = compare_options(
+            mission_file, controllers=controllers, seeds=seeds, jobs=jobs, speed=speed, out=out, gains=gains
         )
-    console = _stdout_console()
-    console.print(compare_table(result))
-    console.print(f"compare.json and figures: {out_dir}")
-    if json_out:
-        print(json.dumps(result))
+        result = _run_compare(options)
+        _print_result(compare_table(result), f"compare.json and figures: {options.out_dir}", result, json_out)
+
+    return work
+
+
+def _run_compare(options: CompareOptions) -> dict[str, Any]:
+    """``compare.run_compare`` under a progress bar that prints each failed flight's error line."""
+    from .compare import run_compare
+
+    progress, task = _progress(len(options.controllers) * len(options.seeds), f"flying {options.mission.name}")
+    failures = 0
+
+    def on_done(run: Any) -> None:
+        nonlocal failures
+        if run.error:
+            failures += 1
+            progress.console.print(f"{run.job.controller} seed {run.job.seed}: {run.error}", markup=False)
+        progress.update(task, advance=1, failed=failures)
+
+    with progress:
+        return run_compare(
+            options.mission_path,
+            options.mission.name,
+            options.controllers,
+            options.seeds,
+            options.jobs,
+            options.speed,
+            options.out_dir,
+            on_done=on_done,
+            gains_paths=options.gains_paths,
+        )
 
 
 def _progress(total: int, description: str) -> Any:
@@ -535,151 +454,10 @@ def _progress(total: int, description: str) -> Any:
     return progress, progress.add_task(description, total=total, failed=0)
 
 
-def _make_out_dir(path: Path, engine: Any) -> None:
-    """Create the output folder once the input is checked and ``engine`` is up (nothing is written
-    before), or close the engine and give a one-line error."""
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        engine.close()
-        raise CliError(f"--out {path}: cannot make the folder ({exc.strerror or exc})", EXIT_BAD_INPUT) from None
-
-
-def _engine(jobs: int | None, ray: str | None) -> Any:
-    """The engine of ``--jobs`` / ``--ray``, or a one-line error."""
-    from .study.engine import EngineError
-    from .study.engine_choice import make_engine
-
-    if jobs is not None and jobs < 1:
-        raise CliError(f"--jobs {jobs}: must be at least 1", EXIT_BAD_INPUT)
-    try:
-        return make_engine(jobs, ray)
-    except EngineError as exc:
-        raise CliError(str(exc), EXIT_LINK if ray not in (None, "auto") else EXIT_FAILED) from None
-
-
-@app.command("sweep")
-def sweep_command(
-    study_file: Path = typer.Argument(..., help='Study TOML file (missions/README.md, "Studies").'),
-    out: Path | None = typer.Option(None, "--out", help="Output folder (default: logs/studies/<name>)."),
-    jobs: int | None = typer.Option(
-        None, "--jobs", help="Flights at once (default: the number of cores; with --ray, the cluster's CPUs)."
-    ),
-    ray: str | None = typer.Option(
-        None, "--ray", help="auto: start a local Ray instance; HOST:PORT or ray://HOST:PORT: join that cluster."
-    ),
-    json_out: bool = typer.Option(False, "--json", help="Print runs, completed, skipped, failed, out as JSON last."),
-) -> None:
-    """Fly a study: every grid cell × controller × seed, resumable, into results.csv and summary.json."""
-    from .mission.errors import FileFieldError
-    from .study.results import ResultsError
-    from .study.spec import load_study
-    from .study.sweep import SweepInterrupted, open_table, plan, run_sweep, summary_table
-
-    if jobs is not None and jobs < 1:
-        raise CliError(f"--jobs {jobs}: must be at least 1", EXIT_BAD_INPUT)
-    try:
-        study = load_study(study_file)
-    except FileFieldError as exc:
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-    out_dir = out if out is not None else Path("logs") / "studies" / study.name
-    try:
-        table = open_table(study, out_dir)
-    except (ResultsError, OSError) as exc:
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-    todo, skipped = plan(study, out_dir, table)
-    engine = _engine(jobs, ray)
-    _make_out_dir(out_dir, engine)
-    progress, task = _progress(len(todo), f"{study.name}: {skipped} done before")
-    failures = 0
-
-    def on_done(flown: Any, recorded: bool) -> None:
-        nonlocal failures
-        if not recorded:
-            failures += 1
-            flight = flown.flight
-            progress.console.print(f"{flight.tag}: {flown.error or 'no summary'}", markup=False)
-        progress.update(task, advance=1, failed=failures)
-
-    try:
-        with engine, progress:
-            _say(False)(engine.where)
-            result = run_sweep(study, out_dir, engine, table, on_done)
-    except SweepInterrupted as exc:
-        raise CliError(exc.message, EXIT_INTERRUPTED) from None
-    console = _stdout_console()
-    console.print(summary_table(result["summary"]))
-    console.print(f"results.csv, summary.json and figures: {out_dir}")
-    if json_out:
-        print(json.dumps({key: result[key] for key in ("runs", "completed", "skipped", "failed", "out")}))
-    if result["failed"]:
-        raise typer.Exit(EXIT_FAILED)
-
-
-@app.command("tune")
-def tune_command(
-    controller: str = typer.Argument(..., help="annpd, pid or fcu: whose gains to tune."),
-    mission_file: Path = typer.Argument(..., help="Mission TOML file the score is flown on."),
-    params: Path = typer.Option(..., "--params", help="Space file: the gains and their ranges (missions/tune/)."),
-    trials: int = typer.Option(..., "--trials", help="Complete trials wanted (a rerun resumes towards it)."),
-    seeds: str = typer.Option(..., "--seeds", help="Training seeds: 1-10, 3, or 1,4,7-9."),
-    holdout: str = typer.Option(..., "--holdout", help="Held-out seeds the best gains are flown on, e.g. 11-20."),
-    ray: str | None = typer.Option(
-        None, "--ray", help="auto: start a local Ray instance; HOST:PORT or ray://HOST:PORT: join that cluster."
-    ),
-    out: Path | None = typer.Option(None, "--out", help="Output folder (default: logs/tune/<controller>-<mission>)."),
-    jobs: int | None = typer.Option(
-        None, "--jobs", help="Flights at once (default: the number of cores); --jobs 1 is reproducible trial by trial."
-    ),
-    json_out: bool = typer.Option(False, "--json", help="Print tune.json last on stdout."),
-) -> None:
-    """Tune one controller's gains with Optuna (TPE) on training seeds; score the best on held-out seeds."""
-    from .compare import CompareError, parse_seeds
-    from .control import CONTROLLER_IDS
-    from .mission.errors import FileFieldError
-    from .study.bundle import read_bundle
-    from .study.space import load_space
-    from .study.tune import TuneError, TuneInterrupted, TuneSetup, open_study, run_tune, tune_table
-
-    if controller not in CONTROLLER_IDS:
-        raise CliError(f"controller {controller!r}: choose one of {', '.join(CONTROLLER_IDS)}", EXIT_BAD_INPUT)
-    if trials < 1:
-        raise CliError(f"--trials {trials}: must be at least 1", EXIT_BAD_INPUT)
-    if jobs is not None and jobs < 1:
-        raise CliError(f"--jobs {jobs}: must be at least 1", EXIT_BAD_INPUT)
-    try:
-        train_seeds = parse_seeds(seeds)
-    except CompareError as exc:
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-    try:
-        holdout_seeds = parse_seeds(holdout, "--holdout")
-    except CompareError as exc:
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-    try:
-        space = load_space(params, controller)
-        mission, bundle = read_bundle(mission_file)
-    except FileFieldError as exc:
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-    setup = TuneSetup(
-        controller=controller,
-        mission_path=mission_file,
-        mission=mission,
-        bundle=bundle,
-        space=space,
-        trials=trials,
-        seeds=tuple(train_seeds),
-        holdout=tuple(holdout_seeds),
-        out_dir=out if out is not None else Path("logs") / "tune" / f"{controller}-{mission.name}",
-    )
-    engine = _engine(jobs, ray)
-    _make_out_dir(setup.out_dir, engine)
-    try:
-        study = open_study(setup)
-    except TuneError as exc:
-        engine.close()
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-    flights = trials * len(train_seeds) + len(holdout_seeds)
-    progress, task = _progress(flights, f"tune {controller} on {mission.name}")
+def _flights_progress(engine: Engine, total: int, description: str) -> tuple[Any, Callable[[Any], None]]:
+    """The progress bar of a sweep or a tune and what to call after each flight (a flight without a
+    summary prints its tag and error line); says where the flights run."""
+    progress, task = _progress(total, description)
     failures = 0
 
     def on_flight(flown: Any) -> None:
@@ -689,80 +467,142 @@ def tune_command(
             progress.console.print(f"{flown.flight.tag}: {flown.error or 'no summary'}", markup=False)
         progress.update(task, advance=1, failed=failures)
 
-    try:
-        with engine, progress:
-            _say(False)(engine.where)
-            result = run_tune(setup, study, engine, on_flight)
-    except TuneInterrupted as exc:
-        raise CliError(exc.message, EXIT_INTERRUPTED) from None
-    except TuneError as exc:
-        raise CliError(str(exc), EXIT_FAILED) from None
-    console = _stdout_console()
-    console.print(tune_table(result))
-    console.print(f"best gains: {result['best_gains']} (annpd fly --gains, annpd compare --gains {controller}=...)")
-    if json_out:
-        print(json.dumps(result))
+    _say(False)(engine.where)
+    return progress, on_flight
+
+
+@app.command("sweep")
+def sweep_command(
+    study_file: Annotated[Path, typer.Argument(help='Study TOML file (missions/README.md, "Studies").')],
+    out: Annotated[Path | None, _out("logs/studies/<name>")] = None,
+    jobs: Annotated[
+        int | None,
+        typer.Option("--jobs", help="Flights at once (default: the number of cores; with --ray, the cluster's CPUs)."),
+    ] = None,
+    ray: Ray = None,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="Print runs, completed, skipped, failed, out as JSON last.")
+    ] = False,
+) -> Work:
+    """Fly a study: every grid cell × controller × seed, resumable, into results.csv and summary.json."""
+    from .commands.study import make_engine, sweep_options
+
+    def work() -> None:
+        from .study.sweep import run_sweep, summary_table
+
+        sweep = sweep_options(study_file, out=out, jobs=jobs, ray=ray)
+        with make_engine(jobs, ray, sweep.out_dir) as engine:
+            progress, on_flight = _flights_progress(
+                engine, sweep.todo, f"{sweep.study.name}: {sweep.skipped} done before"
+            )
+            with progress:
+                result = run_sweep(sweep.study, sweep.out_dir, engine, sweep.table, lambda flown, _: on_flight(flown))
+        counts = {key: result[key] for key in ("runs", "completed", "skipped", "failed", "out")}
+        line = f"results.csv, summary.json and figures: {sweep.out_dir}"
+        _print_result(summary_table(result["summary"]), line, counts, json_out)
+        if result["failed"]:
+            raise typer.Exit(EXIT_FAILED)
+
+    return work
+
+
+@app.command("tune")
+def tune_command(
+    controller: Annotated[str, typer.Argument(help="annpd, pid or fcu: whose gains to tune.")],
+    mission_file: Annotated[Path, typer.Argument(help="Mission TOML file the score is flown on.")],
+    params: Annotated[Path, typer.Option("--params", help="Space file: the gains and their ranges (missions/tune/).")],
+    trials: Annotated[int, typer.Option("--trials", help="Complete trials wanted (a rerun resumes towards it).")],
+    seeds: Annotated[str, typer.Option("--seeds", help="Training seeds: 1-10, 3, or 1,4,7-9.")],
+    holdout: Annotated[str, typer.Option("--holdout", help="Held-out seeds the best gains are flown on, e.g. 11-20.")],
+    ray: Ray = None,
+    out: Annotated[Path | None, _out("logs/tune/<controller>-<mission>")] = None,
+    jobs: Annotated[
+        int | None,
+        typer.Option(
+            "--jobs", help="Flights at once (default: the number of cores); --jobs 1 is reproducible trial by trial."
+        ),
+    ] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print tune.json last on stdout.")] = False,
+) -> Work:
+    """Tune one controller's gains with Optuna (TPE) on training seeds; score the best on held-out seeds."""
+    from .commands.study import make_engine, tune_setup
+
+    def work() -> None:
+        from .study.tune import open_study, run_tune, tune_table
+
+        setup = tune_setup(
+            controller,
+            mission_file,
+            params=params,
+            trials=trials,
+            seeds=seeds,
+            holdout=holdout,
+            out=out,
+            jobs=jobs,
+            ray=ray,
+        )
+        with make_engine(jobs, ray, setup.out_dir) as engine:
+            study = open_study(setup)
+            flights = trials * len(setup.seeds) + len(setup.holdout)
+            progress, on_flight = _flights_progress(engine, flights, f"tune {controller} on {setup.mission.name}")
+            with progress:
+                result = run_tune(setup, study, engine, on_flight)
+        line = f"best gains: {result['best_gains']} (annpd fly --gains, annpd compare --gains {controller}=...)"
+        _print_result(tune_table(result), line, result, json_out)
+
+    return work
 
 
 @app.command("report")
 def report_command(
-    log_dirs: list[Path] = typer.Argument(..., help="One or more flight log folders, or one study folder."),
-    out: Path | None = typer.Option(None, "--out", help="Folder for the figures (default: report/ beside the logs)."),
-    json_out: bool = typer.Option(False, "--json", help="Print the summaries as JSON last on stdout."),
-) -> None:
+    log_dirs: Annotated[list[Path], typer.Argument(help="One or more flight log folders, or one study folder.")],
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Folder for the figures (default: report/ beside the logs).")
+    ] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the summaries as JSON last on stdout.")] = False,
+) -> Work:
     """Table 1 metrics and Figs 6-10 from flights already flown; a study folder (results.csv) gets
     its summary.json and figures redrawn."""
-    from .flightlog.errors import FlightLogError
-    from .report import report
-    from .study.sweep import is_study_folder
+    from .commands.report import redraw_study, report_flights
 
-    if len(log_dirs) == 1 and is_study_folder(log_dirs[0]):
-        _report_study(log_dirs[0], json_out)
-        return
-    for path in log_dirs:
-        if not (path / "flight.csv").is_file():
-            raise CliError(f"{path}: not a flight log folder (no flight.csv)", EXIT_BAD_INPUT)
-    try:
-        summaries, table = report(log_dirs, out_dir=out)
-    except FlightLogError as exc:  # names the file, the line and the column or key
-        raise CliError(str(exc), EXIT_BAD_INPUT) from None
-    except (OSError, ValueError) as exc:
-        raise CliError(f"report: {exc}", EXIT_BAD_INPUT) from None
-    _stdout_console().print(table)
-    if json_out:
-        print(json.dumps(summaries if len(summaries) > 1 else summaries[0]))
+    def work() -> None:
+        from .study.sweep import is_study_folder, summary_table
 
+        if len(log_dirs) == 1 and is_study_folder(log_dirs[0]):
+            summary = redraw_study(log_dirs[0])
+            _stdout_console().print(summary_table(summary))
+            if json_out:
+                print(json.dumps(summary))
+            return
+        summaries, table = report_flights(log_dirs, out)
+        _stdout_console().print(table)
+        if json_out:
+            print(json.dumps(summaries if len(summaries) > 1 else summaries[0]))
 
-def _report_study(out_dir: Path, json_out: bool) -> None:
-    """``annpd report`` on a study folder: summary.json and the figures anew from results.csv."""
-    from .study.results import ResultsError
-    from .study.sweep import redraw, summary_table
-
-    try:
-        summary = redraw(out_dir)
-    except (OSError, ValueError, ResultsError) as exc:
-        raise CliError(f"report: {exc}", EXIT_BAD_INPUT) from None
-    _stdout_console().print(summary_table(summary))
-    if json_out:
-        print(json.dumps(summary))
+    return work
 
 
 @app.command("doctor")
 def doctor_command(
-    json_out: bool = typer.Option(False, "--json", help="Print the findings as JSON last on stdout."),
-) -> None:
+    json_out: Annotated[bool, typer.Option("--json", help="Print the findings as JSON last on stdout.")] = False,
+) -> Work:
     """What annpd runs on: the client's and the built-in vehicle's core, versions, the vehicle
     program, free vehicle ports, a C compiler, PX4 SITL (PX4_SITL_DIR). Exit 1 if anything is off."""
-    from .doctor import diagnose
 
-    findings = diagnose()
-    console = _stdout_console()
-    for finding in findings:
-        console.print(f"{'ok ' if finding.ok else 'BAD'} {finding.name}: {finding.value}", markup=False)
-    if json_out:
-        print(json.dumps([{"name": f.name, "value": f.value, "ok": f.ok} for f in findings]))
-    if not all(finding.ok for finding in findings):
-        raise CliError("something is off: see the lines marked BAD", EXIT_FAILED)
+    def work() -> None:
+        from .commands.errors import CommandFailed
+        from .doctor import diagnose
+
+        findings = diagnose()
+        console = _stdout_console()
+        for finding in findings:
+            console.print(f"{'ok ' if finding.ok else 'BAD'} {finding.name}: {finding.value}", markup=False)
+        if json_out:
+            print(json.dumps([{"name": f.name, "value": f.value, "ok": f.ok} for f in findings]))
+        if not all(finding.ok for finding in findings):
+            raise CommandFailed("something is off: see the lines marked BAD")
+
+    return work
 
 
 @app.command(
@@ -779,27 +619,72 @@ def sim_command(ctx: typer.Context) -> None:
     os.execv(sys.executable, [sys.executable, "-m", "sim", *ctx.args])
 
 
+def exit_statuses() -> dict[type[BaseException], int]:
+    """Every error class a command can end with, and its exit status; an error takes the status of
+    its most specific class here. Imported when an error comes: a command that succeeds loads none
+    of these modules."""
+    from .commands.errors import BadInput, CommandFailed, LinkDown
+    from .compare import CompareError
+    from .failure import FailureRefused, MotorNotOnVehicle
+    from .flight.builtin_vehicle import VehicleStartError
+    from .flight.errors import FlightAborted, FlightInterrupted, VehicleMismatch
+    from .link import HeartbeatLost, LinkError, LinkTimeout, LinkUrlError, SigningKeyError, TransportError
+    from .mission.errors import FileFieldError
+    from .study.engine import EngineError
+    from .study.ray_engine import ClusterUnreachable, RayAddressError
+    from .study.results import ResultsError
+    from .study.tune import TuneError, TuneFolderError
+
+    failed = (CommandFailed, FlightAborted, FailureRefused, LinkError, VehicleStartError, EngineError, TuneError)
+    bad_input = (
+        *(BadInput, typer.TyperException, FileFieldError, SigningKeyError, LinkUrlError, VehicleMismatch),
+        *(MotorNotOnVehicle, CompareError, ResultsError, RayAddressError, TuneFolderError),
+    )
+    link = (LinkDown, HeartbeatLost, LinkTimeout, TransportError, ClusterUnreachable)
+    interrupted = (FlightInterrupted, KeyboardInterrupt, EOFError, typer.Abort)
+    statuses = ((failed, EXIT_FAILED), (bad_input, EXIT_BAD_INPUT), (link, EXIT_LINK), (interrupted, EXIT_INTERRUPTED))
+    return {kind: status for kinds, status in statuses for kind in kinds}
+
+
+def exit_status(error: BaseException) -> int | None:
+    """The exit status of ``error``: that of its most specific class in ``exit_statuses``, None
+    when it has none there."""
+    statuses = exit_statuses()
+    return next((statuses[kind] for kind in type(error).__mro__ if kind in statuses), None)
+
+
+def _exit_status(error: BaseException) -> int:
+    """Print ``error`` as one line and return its exit status; an error of no class in
+    ``exit_statuses`` is a bug in annpd, raised again for its traceback."""
+    if isinstance(error, typer.Exit):
+        return error.exit_code
+    if isinstance(error, BrokenPipeError):  # stdout closed early (``annpd report ... | head``), as typer does
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - no flush at exit into the closed pipe
+        return EXIT_FAILED
+    status = exit_status(error)
+    if status is None:
+        raise error
+    if isinstance(error, typer.TyperException):  # usage: a bad option, a missing argument, a wrong type
+        message = error.format_message()  # empty: the group's help was shown for a bare `annpd`
+    else:
+        message = str(error) or ("interrupted" if status == EXIT_INTERRUPTED else type(error).__name__)
+    if message:
+        err_console.print(f"annpd: {message}", markup=False)
+    return status
+
+
 def main() -> None:
-    """Console-script entry point: one-line errors and the documented exit statuses."""
+    """Console-script entry point: parse, run the command's work, one-line errors and the
+    documented exit statuses."""
     # numpy's OpenBLAS starts a worker thread per core that spins after every call. annpd's matrices
     # are tiny and its parallelism is flights in processes (and the vehicle in its own), so one
     # thread each: set before numpy is first imported, inherited by those processes; a user's setting wins.
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     try:
-        status = app(standalone_mode=False)
-    except CliError as exc:
-        err_console.print(f"annpd: {exc}", markup=False)
-        sys.exit(exc.status)
-    except typer.Exit as exc:
-        sys.exit(exc.exit_code)
-    except TyperException as exc:  # usage errors: bad option, missing argument, wrong type
-        message = exc.format_message()
-        if message:  # empty: the group's help was shown for a bare `annpd`
-            err_console.print(f"annpd: {message}", markup=False)
-        sys.exit(EXIT_BAD_INPUT)
-    except (typer.Abort, KeyboardInterrupt):
-        err_console.print("annpd: interrupted", markup=False)
-        sys.exit(EXIT_INTERRUPTED)
+        work = app(standalone_mode=False)
+        status = work() if callable(work) else work
+    except BaseException as error:  # noqa: BLE001 - every error is one line (or a bug's traceback)
+        status = _exit_status(error)
     sys.exit(status if isinstance(status, int) else 0)
 
 

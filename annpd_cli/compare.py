@@ -55,6 +55,11 @@ class CompareError(ValueError):
     """Bad compare arguments; the message is one line."""
 
 
+def default_out_dir(mission_name: str) -> Path:
+    """Where ``annpd compare`` writes without ``--out``: ``logs/compare-<mission>``."""
+    return Path("logs") / f"compare-{mission_name}"
+
+
 def parse_seeds(text: str, option: str | None = "--seeds") -> list[int]:
     """Seeds from ``"1-10"``, ``"3"`` or ``"1,4,7-9"``; an error names ``option`` and the text
     (None: the text alone, for a file's field that names itself).

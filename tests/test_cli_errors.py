@@ -1,7 +1,18 @@
 """Bad input ends in one line naming what is wrong and a non-zero exit, never a traceback."""
 
+from pathlib import Path
+
 import pytest
 from support_cli import annpd
+
+from annpd_cli.cli import exit_status
+from annpd_cli.commands.errors import BadInput, CommandFailed, LinkDown
+from annpd_cli.flight.errors import FlightAborted, FlightInterrupted, VehicleMismatch
+from annpd_cli.link import HeartbeatLost, LinkError, TransportError
+from annpd_cli.study.engine import EngineError
+from annpd_cli.study.ray_engine import ClusterUnreachable, RayAddressError
+from annpd_cli.study.sweep import SweepInterrupted
+from annpd_cli.study.tune import TuneError, TuneFolderError
 
 
 def _one_line_error(done, status: int, *words: str) -> None:
@@ -33,10 +44,38 @@ def _one_line_error(done, status: int, *words: str) -> None:
         (["compare", "missions/paper.toml", "--seeds", "9-1"], 2, ["--seeds"]),
         (["compare", "missions/paper.toml", "--controllers", "annpd,mpc"], 2, ["--controllers"]),
         (["report", "/nonexistent/log"], 2, ["/nonexistent/log"]),
+        (["sweep", "missions/studies/rotor_failure_grid.toml", "--ray", "nowhere"], 2, ["--ray nowhere", "HOST:PORT"]),
+        (["mission", "check", "missions/paper.toml", "--strict"], 2, ["--strict", "--connect"]),
     ],
 )
 def test_bad_input_is_one_line_and_nonzero(args, status, words):
     _one_line_error(annpd(*args, netns=False, timeout_s=60), status, *words)
+
+
+@pytest.mark.parametrize(
+    ("error", "status"),
+    [
+        (BadInput("x"), 2),
+        (CommandFailed("x"), 1),
+        (LinkDown("x"), 3),
+        (FlightAborted("x"), 1),
+        (VehicleMismatch("x"), 2),  # a FlightAborted found before anything was armed
+        (FlightInterrupted("x"), 130),
+        (LinkError("x"), 1),
+        (HeartbeatLost("x"), 3),
+        (TransportError("x"), 3),
+        (EngineError("x"), 1),  # no Ray
+        (RayAddressError("x"), 2),
+        (ClusterUnreachable("x"), 3),
+        (TuneError("x"), 1),
+        (TuneFolderError("x"), 2),
+        (SweepInterrupted(1, 2, Path("results.csv")), 130),  # a KeyboardInterrupt
+        (KeyboardInterrupt(), 130),
+        (ValueError("x"), None),  # no error of annpd's: a bug, shown with its traceback
+    ],
+)
+def test_an_error_takes_the_exit_status_of_its_most_specific_class(error, status):
+    assert exit_status(error) == status
 
 
 def test_connect_to_nobody_fails_fast_in_one_line(udp_ports):

@@ -87,6 +87,11 @@ class Study:
         """Flights in the study: cells × controllers × seeds."""
         return len(self.cells) * len(self.controllers) * len(self.seeds)
 
+    @property
+    def default_out_dir(self) -> Path:
+        """Where the study's results go without ``--out``: ``logs/studies/<name>``."""
+        return Path("logs") / "studies" / self.name
+
 
 def load_study(path: Path) -> Study:
     """Read and validate the study file at ``path``, its mission and every grid cell.

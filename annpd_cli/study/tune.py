@@ -47,7 +47,11 @@ STUDY_NAME = "annpd-tune"
 
 
 class TuneError(ValueError):
-    """A tune that cannot go on (another tune's folder, every trial failing); one line."""
+    """A tune that cannot go on (every trial failing); one line."""
+
+
+class TuneFolderError(TuneError):
+    """The output folder holds a tune of another controller, mission, space or seeds; one line."""
 
 
 class TuneInterrupted(KeyboardInterrupt):
@@ -74,6 +78,11 @@ class TuneSetup:
     out_dir: Path
 
 
+def default_out_dir(controller: str, mission_name: str) -> Path:
+    """Where ``annpd tune`` writes without ``--out``: ``logs/tune/<controller>-<mission>``."""
+    return Path("logs") / "tune" / f"{controller}-{mission_name}"
+
+
 def flight_score(summary: Mapping[str, Any] | None) -> float:
     """One flight's score (m): its mean Euclidean error when it completed, else the penalty."""
     if summary is None or not summary.get("completed"):
@@ -97,7 +106,7 @@ def open_study(setup: TuneSetup) -> Any:
     """The Optuna study in ``DIR/optuna.db``: created, or loaded and checked to be this tune's.
 
     Raises:
-        TuneError: the folder holds a tune of another controller, mission, space or seeds.
+        TuneFolderError: the folder holds a tune of another controller, mission, space or seeds.
     """
     import optuna
 
@@ -115,7 +124,7 @@ def open_study(setup: TuneSetup) -> Any:
         stored = optuna.load_study(study_name=STUDY_NAME, storage=storage).user_attrs
         for key, value in attrs.items():
             if stored.get(key) != value:
-                raise TuneError(
+                raise TuneFolderError(
                     f"{setup.out_dir}: holds a tune with another {key.replace('_', ' ')} "
                     f"({stored.get(key)!r}, not {value!r}): give another --out"
                 )
