@@ -1,4 +1,40 @@
-"""summary.json: the verdict and metrics of one flight, recomputed from flight.csv + meta.json."""
+"""summary.json: the verdict and metrics of one flight, recomputed from flight.csv + meta.json.
+
+``params`` below is :func:`build_summary`'s :class:`~annpd_cli.flightlog.metrics.MetricsParams`.
+
+Verdicts:
+
+- ``landed``: the log shows touchdown (``metrics.touchdown_index``: the vehicle at the ground
+  in the land phase, or the ``touchdown`` event, whichever comes first); ``duration_s`` is
+  its mission time.
+- ``ground_contact``: the first *unplanned* ground contact, the vehicle meeting the ground
+  outside the takeoff and land phases (``metrics.ground_contact_index``): ``{"t_s", "phase",
+  "phase_type", "descent_mps"}`` with the fastest descent in ``params.crash_window_s`` before
+  it; None when it never did. (The ``ground_contact`` *event* of flight.csv is the land
+  phase's planned contact, which this does not report; the key keeps its name for readers.)
+- ``crashed``: a ground contact or a touchdown after a descent faster than
+  ``params.crash_descent_mps`` within ``params.crash_window_s``; a ground contact after which
+  the vehicle does not climb back above ``params.airborne_altitude_m`` before the land phase;
+  or touchdown in a phase that is not ``land`` (the vehicle settled on the ground before its
+  planned descent). ``crash_reason`` says which, else None. A slower ground contact from
+  which the vehicle climbs back is reported in ``ground_contact`` but is not a crash.
+- ``completed``: landed, touchdown in the mission's last phase, a disarmed row at or after
+  touchdown, no ``geofence`` event (``metrics.ABORT_EVENTS``), and not crashed.
+
+Metrics, over the mission window (t = 0 to touchdown; see ``annpd_cli.flightlog.metrics``):
+``tracking`` (``tracking_metrics``), ``max_speed_mps`` (horizontal speed of the estimate),
+``max_accel_mps2`` (``acceleration_mps2`` with ``params.accel_window_s``), ``landing``
+(touchdown position vs meta's ``landing_target_ne_m``, horizontal distance; ``fallback``: the
+mode the flight loop fell back to when touchdown did not come in time, e.g. ``"AUTO.LAND"``,
+from its ``landing_fallback:<mode>`` event, else None: such a flight still completes),
+``failure`` (the first ``motor_failure`` event: ``altitude_drop_m`` per ``metrics.altitude_drop_m``,
+``mean_error_after_m`` = mean Euclidean error from the failure to its restore or touchdown;
+None when nothing failed), ``phases`` (the time span and mean Euclidean error of each phase
+as flown; ``t_end_s`` is when the next phase began), ``events`` (every event token with its
+mission time, null before t = 0). Values that cannot be computed (e.g. a log killed before
+t = 0) are null, and so is any that comes out NaN or infinite from the log's numbers (JSON has
+neither).
+"""
 
 from __future__ import annotations
 
@@ -66,44 +102,11 @@ def build_summary(
     warn: Callable[[str], None] | None = None,
     rows: FlightRows | None = None,
 ) -> dict[str, Any]:
-    """Recompute the summary of the flight logged in ``log_dir`` (schema: issue 4, "Logs").
+    """Recompute the summary of the flight logged in ``log_dir``: its verdicts and metrics (the
+    module docstring says what each is).
 
     ``warn`` gets the warnings of ``read_meta`` (one line each). ``rows``: the log's flight.csv
     rows if already at hand (``FlightLog.rows_written`` of the flight just flown), else it is read.
-
-    Verdicts:
-
-    - ``landed``: the log shows touchdown (``metrics.touchdown_index``: the vehicle at the ground
-      in the land phase, or the ``touchdown`` event, whichever comes first); ``duration_s`` is
-      its mission time.
-    - ``ground_contact``: the first *unplanned* ground contact, the vehicle meeting the ground
-      outside the takeoff and land phases (``metrics.ground_contact_index``): ``{"t_s", "phase",
-      "phase_type", "descent_mps"}`` with the fastest descent in ``params.crash_window_s`` before
-      it; None when it never did. (The ``ground_contact`` *event* of flight.csv is the land
-      phase's planned contact, which this does not report; the key keeps its name for readers.)
-    - ``crashed``: a ground contact or a touchdown after a descent faster than
-      ``params.crash_descent_mps`` within ``params.crash_window_s``; a ground contact after which
-      the vehicle does not climb back above ``params.airborne_altitude_m`` before the land phase;
-      or touchdown in a phase that is not ``land`` (the vehicle settled on the ground before its
-      planned descent). ``crash_reason`` says which, else None. A slower ground contact from
-      which the vehicle climbs back is reported in ``ground_contact`` but is not a crash.
-    - ``completed``: landed, touchdown in the mission's last phase, a disarmed row at or after
-      touchdown, no ``geofence`` event (``metrics.ABORT_EVENTS``), and not crashed.
-
-    Metrics, over the mission window (t = 0 to touchdown; see ``annpd_cli.flightlog.metrics``):
-    ``tracking`` (``tracking_metrics``), ``max_speed_mps`` (horizontal speed of the estimate),
-    ``max_accel_mps2`` (``acceleration_mps2`` with ``params.accel_window_s``), ``landing``
-    (touchdown position vs meta's ``landing_target_ne_m``, horizontal distance; ``fallback``: the
-    mode the flight loop fell back to when touchdown did not come in time, e.g. ``"AUTO.LAND"``,
-    from its ``landing_fallback:<mode>`` event, else None: such a flight still completes),
-    ``failure``
-    (the first ``motor_failure`` event: ``altitude_drop_m`` per ``metrics.altitude_drop_m``,
-    ``mean_error_after_m`` = mean Euclidean error from the failure to its restore or touchdown;
-    None when nothing failed), ``phases`` (the time span and mean Euclidean error of each phase
-    as flown; ``t_end_s`` is when the next phase began), ``events`` (every event token with its
-    mission time, null before t = 0). Values that cannot be computed (e.g. a log killed before
-    t = 0) are null, and so is any that comes out NaN or infinite from the log's numbers (JSON has
-    neither).
     """
     log_dir = Path(log_dir)
     meta = read_meta(log_dir, warn)
@@ -121,13 +124,7 @@ def build_summary(
     crash_reason = _crash_reason(rows, mission, touchdown, contact, params)
     all_events = events(rows)
     n_phases = len(meta["phases"])
-    completed = (
-        touchdown is not None
-        and crash_reason is None
-        and int(rows["phase"][touchdown]) == n_phases
-        and not rows["armed"][touchdown:].all()
-        and not any(token.partition(":")[0] in ABORT_EVENTS for _, token in all_events)
-    )
+    completed = _completed(rows, touchdown, crash_reason, n_phases, all_events)
     summary = {
         "mission": meta["mission"],
         "controller": meta["controller"],
@@ -152,6 +149,19 @@ def build_summary(
         "metrics_params": dataclasses.asdict(params),
     }
     return _json_safe(summary)
+
+
+def _completed(
+    rows: FlightRows, touchdown: int | None, crash_reason: str | None, n_phases: int, all_events: list[tuple[int, str]]
+) -> bool:
+    """The ``completed`` verdict (module docstring)."""
+    return (
+        touchdown is not None
+        and crash_reason is None
+        and int(rows["phase"][touchdown]) == n_phases
+        and not rows["armed"][touchdown:].all()
+        and not any(token.partition(":")[0] in ABORT_EVENTS for _, token in all_events)
+    )
 
 
 def _crash_reason(
