@@ -65,7 +65,7 @@ def inject_motor_failure(
     try:
         link.wait_heartbeat(timeout_s)
         names = ("CA_ROTOR_COUNT", "MAV_TYPE", "SYS_FAILURE_EN", "CA_FAILURE_MODE")
-        values = {name: float(value) for name, value in link.read_params(names, timeout_s=2.0).items()}
+        values = {name: float(value) for name, value in link.params.read(names, timeout_s=2.0).items()}
         heartbeat = link.messages.get("HEARTBEAT")
         vehicle = VehicleLimits.from_params(values, heartbeat.type if heartbeat is not None else None)
         if vehicle.motors is not None and motor > vehicle.motors:
@@ -87,7 +87,9 @@ def inject_motor_failure(
                 "set CA_FAILURE_MODE 1 to really stop it"
             )
         failure_type = mavlink.FAILURE_TYPE_OK if restore else mavlink.FAILURE_TYPE_OFF
-        result = link.command(mavlink.MAV_CMD_INJECT_FAILURE, mavlink.FAILURE_UNIT_SYSTEM_MOTOR, failure_type, motor)
+        result = link.commands.run(
+            mavlink.MAV_CMD_INJECT_FAILURE, mavlink.FAILURE_UNIT_SYSTEM_MOTOR, failure_type, motor
+        )
         action = "restore" if restore else "stop"
         if result != mavlink.MAV_RESULT_ACCEPTED:
             answer = "gave no answer" if result == RESULT_TIMEOUT else f"answered {result_name(result)}"
@@ -99,7 +101,7 @@ def inject_motor_failure(
 
 def is_builtin_vehicle(link: Link) -> bool:
     """The built-in vehicle stops motors without CA_FAILURE_MODE; it names itself in AUTOPILOT_VERSION."""
-    link.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout_s=3.0)
+    link.commands.run(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout_s=3.0)
     try:
         link.wait_until(lambda: "AUTOPILOT_VERSION" in link.messages, 1.0, "AUTOPILOT_VERSION")
     except LinkTimeout:

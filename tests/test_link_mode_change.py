@@ -52,8 +52,8 @@ def test_offboard_without_setpoints_is_refused_in_the_air():
         try:
             link.wait_until(lambda: "LOCAL_POSITION_NED" in link.messages, 5.0, "a position")
             time.sleep(1.5)  # five GPS fixes make the estimate valid
-            assert link.command(mavlink.MAV_CMD_NAV_TAKEOFF) == mavlink.MAV_RESULT_ACCEPTED
-            assert link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mavlink.MAV_RESULT_ACCEPTED
+            assert link.commands.run(mavlink.MAV_CMD_NAV_TAKEOFF) == mavlink.MAV_RESULT_ACCEPTED
+            assert link.commands.run(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mavlink.MAV_RESULT_ACCEPTED
             link.wait_until(lambda: link.status.armed, 3.0, "armed")
             offboard = change_mode(link, "OFFBOARD")
             assert not offboard.confirmed and offboard.attempts == ATTEMPTS

@@ -17,7 +17,7 @@ from annpd_cli.link import Link
 link = Link(f"udpout://127.0.0.1:{sys.argv[1]}")
 link.pump()
 link.target_system = 1
-link.send_attitude_target(0, (1.0, 0.0, 0.0, 0.0), 0.5)
+link.setpoints.send_attitude(0, (1.0, 0.0, 0.0, 0.0), 0.5)
 link.close()
 """
 

@@ -28,7 +28,7 @@ from support_vehicle import (
 
 from annpd_cli.flightlog import FLIGHT_CSV_COLUMNS as COLUMNS
 from annpd_cli.link import Link
-from annpd_cli.link.connection import RESULT_TIMEOUT
+from annpd_cli.link.commands import RESULT_TIMEOUT
 from annpd_cli.link.px4 import mode_name
 
 
@@ -79,7 +79,7 @@ def test_unanswered_command_is_sent_four_times_then_times_out(udp_ports):
         with SilentAutopilot(port) as autopilot:
             link.wait_heartbeat(5.0)
             start_s = time.monotonic()
-            result = link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+            result = link.commands.run(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
             elapsed_s = time.monotonic() - start_s
             time.sleep(0.2)  # let the last datagram reach the counter
     finally:

@@ -185,7 +185,7 @@ def test_link_drops_a_heartbeat_signed_with_another_key(udp_ports):
         deadline = time.monotonic() + 0.5
         while time.monotonic() < deadline:
             link.pump(0.05)
-        assert link.status.heartbeats == 0, "a heartbeat signed with another key was accepted"
+        assert link.heartbeats == 0, "a heartbeat signed with another key was accepted"
         assert link.rejected_signatures == 1
     finally:
         sender.close()

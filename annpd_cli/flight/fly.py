@@ -23,11 +23,9 @@ lost heartbeat leaves the vehicle to its own failsafe. The log is written row by
 from __future__ import annotations
 
 import dataclasses
-import sys
 import tempfile
-from collections.abc import Callable
 from contextlib import ExitStack
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -37,7 +35,7 @@ from ..core import client_core
 from ..flightlog import FlightLog
 from ..link import TransportError
 from ..link.transport import UdpInTransport
-from ..mission import Mission, VehicleConfig
+from ..mission import VehicleConfig
 from .builtin_vehicle import (
     OFFBOARD_REMOTE_BASE,
     BuiltinVehicle,
@@ -46,45 +44,13 @@ from .builtin_vehicle import (
     vehicle_ports_free,
 )
 from .errors import FlightAborted, FlightInterrupted, VehicleMismatch
-from .landing import FALLBACK_AFTER_S
+from .options import Confirm, FlyOptions, Say
 
 if TYPE_CHECKING:
     from ..link import Link
     from .view import FlightView
 
 __all__ = ["FlightAborted", "FlightInterrupted", "FlightOutcome", "FlyOptions", "VehicleMismatch", "fly"]
-
-Say = Callable[[str], None]
-"""Where one-line progress messages go."""
-Confirm = Callable[[str], bool]
-"""Asks a yes/no question before arming a real vehicle."""
-
-
-@dataclass
-class FlyOptions:
-    """Everything ``annpd fly`` was asked to do (see ``annpd fly --help`` for each option)."""
-
-    mission: Mission
-    mission_path: Path
-    controller: str = "annpd"
-    connect: str | None = None
-    speed: str = "1"
-    instance: int | None = None
-    seed: int | None = None
-    log_dir: Path = Path("logs")
-    yes: bool = False
-    signing_key: bytes | None = None
-    require_signing: bool = False
-    gains: ControllerGains | None = None
-    """The flown controller's gains (None: its defaults); PID_FCU's are set on the built-in vehicle."""
-    command_line: list[str] = field(default_factory=lambda: list(sys.argv))
-    #: Mission seconds after the plan's end without touchdown before AUTO.LAND (flight/landing.py).
-    landing_fallback_after_s: float = FALLBACK_AFTER_S
-    #: Further ``python -m sim`` arguments for the built-in vehicle, after the mission's (e.g.
-    #: ``["--param", "MPC_THR_HOVER=0.2"]``, docs/contracts.md §2); ignored with ``connect``.
-    vehicle_args: list[str] = field(default_factory=list)
-    #: ``--set-params``: on a real vehicle, set the autopilot parameters that differ (and restore them).
-    set_params: bool = False
 
 
 @dataclass

@@ -27,9 +27,10 @@ from .errors import FlightAborted, FlightInterrupted
 from .landing import FALLBACK_MODE
 from .limits import VehicleLimits, attitude_limits, difference_text, hover_thrust_within
 from .runner import MissionRunner
+from .settings import FlightSettings
 
 if TYPE_CHECKING:
-    from .fly import Confirm, FlyOptions, Say
+    from .options import Confirm, FlyOptions, Say
     from .view import FlightView
 
 PREFLIGHT_TIMEOUT_S = 30.0  # wall seconds from the heartbeat to armed in OFFBOARD
@@ -57,20 +58,16 @@ def fly_mission(
     :class:`FlightAborted` (:class:`FlightInterrupted` on Ctrl-C) or a link error."""
     # Answer every state sample from the very first one: a lockstepping vehicle then advances
     # only with us, from t = 0; the runner's checklist does the rest at sample-chosen instants.
-    runner = MissionRunner(
-        link,
-        options.mission,
-        _controller_factory(options, seed),
-        "position" if options.controller == "fcu" else "attitude",
-        log=log,
-        view=view,
-        quiet_streams=builtin,
-        wait_for_go=not builtin,
-        fallback_after_s=options.landing_fallback_after_s,
+    settings = FlightSettings(
+        setpoint_kind="position" if options.controller == "fcu" else "attitude",
         autopilot_params=dict(options.mission.autopilot_params),
         set_params=builtin or options.set_params,
+        quiet_streams=builtin,
+        wait_for_go=not builtin,
         builtin=builtin,
+        fallback_after_s=options.landing_fallback_after_s,
     )
+    runner = MissionRunner(link, options.mission, _controller_factory(options, seed), settings, log=log, view=view)
     link.sample_handler = runner.on_sample
     try:
         _fly_mission(link, runner, options, builtin, url, say, warn, confirm)
@@ -92,10 +89,10 @@ def _fly_mission(
 ) -> None:
     """From the first heartbeat to the first row after disarming."""
     mission = options.mission
-    status = link.wait_heartbeat(timeout_s=20.0 if builtin else 10.0)
-    if status.autopilot != mavlink.MAV_AUTOPILOT_PX4:
+    link.wait_heartbeat(timeout_s=20.0 if builtin else 10.0)
+    if link.status.autopilot != mavlink.MAV_AUTOPILOT_PX4:
         raise FlightAborted(
-            f"the autopilot on {url} is not PX4 (MAV_AUTOPILOT {status.autopilot}); annpd flies PX4 only"
+            f"the autopilot on {url} is not PX4 (MAV_AUTOPILOT {link.status.autopilot}); annpd flies PX4 only"
         )
     if builtin:
         _report_vehicle(link, runner, options, builtin, say, warn)
@@ -136,13 +133,14 @@ def _report_vehicle(link: Link, runner: MissionRunner, options: FlyOptions, buil
     """Wait for the vehicle's parameters (the runner reads them), then say what it allows, warn
     where the mission asks more, and list the autopilot parameters that differ and what becomes
     of them. Raises :class:`VehicleMismatch` (from the runner) for what the vehicle cannot fly."""
-    link.wait_until(lambda: runner.state.params_read, PARAMS_TIMEOUT_S, "the vehicle's parameters")
-    vehicle, mission = runner.vehicle, options.mission
+    checklist = runner.checklist
+    link.wait_until(lambda: checklist.params_read, PARAMS_TIMEOUT_S, "the vehicle's parameters")
+    vehicle, mission = checklist.vehicle, options.mission
     assert vehicle is not None  # params_read
     say(f"vehicle: {vehicle.describe()}")
     if vehicle.assumed:
         warn(f"the vehicle gave no {', '.join(vehicle.assumed)}: PX4's default assumed")
-    for name, wanted, actual in runner.differences:
+    for name, wanted, actual in checklist.differences:
         if builtin:
             say(f"autopilot parameter {name}: {actual:g} -> {wanted:g} (set on the built-in vehicle)")
         elif options.set_params:
@@ -153,7 +151,7 @@ def _report_vehicle(link: Link, runner: MissionRunner, options: FlyOptions, buil
                     mission, name, wanted, actual, "the flight goes on with the vehicle's value (--set-params sets it)"
                 )
             )
-    for text in runner.warnings:
+    for text in checklist.warnings:
         warn(f"{options.mission_path}: {text}")
     gains = options.gains or GAINS_BY_CONTROLLER[options.controller]()
     if not isinstance(gains, FcuGains):
@@ -168,12 +166,12 @@ def _report_vehicle(link: Link, runner: MissionRunner, options: FlyOptions, buil
 def _restore_params(link: Link, runner: MissionRunner, say: Say, warn: Say) -> None:
     """After a flight on a real vehicle: put back every parameter ``--set-params`` changed, last
     first; the link may be gone, so each gets one short try and the rest are named."""
-    pending = list(reversed(runner.changed_params))
+    pending = list(reversed(runner.checklist.changed_params))
     restored = []
     while pending:
         name, value = pending[0]
         try:
-            link.set_param(name, value, timeout_s=RESTORE_TIMEOUT_S)
+            link.params.set(name, value, timeout_s=RESTORE_TIMEOUT_S)
         except (HeartbeatLost, LinkTimeout, TransportError) as exc:
             left = ", ".join(f"{n} = {v:g}" for n, v in pending)
             warn(f"could not restore the vehicle's parameters ({exc}): set {left} again by hand")
@@ -185,9 +183,9 @@ def _restore_params(link: Link, runner: MissionRunner, say: Say, warn: Say) -> N
 
 
 def _fly_to_touchdown(link: Link, runner: MissionRunner, say: Say) -> None:
-    state = runner.state
+    state, landing, settings = runner.state, runner.landing, runner.settings
     fallback_said = False
-    while not state.touched_down:
+    while not landing.touched_down:
         link.pump(0.05)
         link.check_heartbeat()
         if not link.status.armed and state.started and not runner.on_the_ground():
@@ -195,7 +193,7 @@ def _fly_to_touchdown(link: Link, runner: MissionRunner, say: Say) -> None:
         fallback = runner.fallback
         if fallback is not None and not fallback_said:
             say(
-                f"no touchdown {runner.fallback_after_s:g} s after the plan ended: "
+                f"no touchdown {settings.fallback_after_s:g} s after the plan ended: "
                 f"{FALLBACK_MODE} commanded (the landing fallback)"
             )
             fallback_said = True
@@ -207,12 +205,12 @@ def _fly_to_touchdown(link: Link, runner: MissionRunner, say: Say) -> None:
         allowed_modes = ("OFFBOARD", FALLBACK_MODE) if fallback is not None else ("OFFBOARD",)
         if link.status.mode not in allowed_modes:
             raise FlightAborted(f"the vehicle left OFFBOARD for {link.status.mode} at t = {state.t_s:.1f} s")
-        if state.geofence_breached:
+        if landing.geofence_breached:
             raise FlightAborted(f"geofence left at t = {state.t_s:.1f} s: {_land_or_hold(link, runner)}")
-        if state.overran:
+        if landing.overran:
             raise FlightAborted(
-                f"no touchdown {runner.fallback_after_s + runner.overrun_s:g} s after the plan ended, "
-                f"{runner.overrun_s:g} s after {FALLBACK_MODE}"
+                f"no touchdown {settings.fallback_after_s + settings.overrun_s:g} s after the plan ended, "
+                f"{settings.overrun_s:g} s after {FALLBACK_MODE}"
             )
 
 
@@ -221,7 +219,7 @@ def _land_or_hold(link: Link, runner: MissionRunner) -> str:
     never block long; returns what became of the vehicle, in words (its heartbeat's word, not the
     command's)."""
     link.sample_handler = None
-    mode = "AUTO.LOITER" if runner.state.touched_down or not link.status.armed else "AUTO.LAND"
+    mode = "AUTO.LOITER" if runner.landing.touched_down or not link.status.armed else "AUTO.LAND"
     try:
         change = change_mode(link, mode)
     except LinkError as exc:

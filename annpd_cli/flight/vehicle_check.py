@@ -45,14 +45,14 @@ def check_on_vehicle(
     """
     link = Link(url, source_component=SOURCE_COMPONENT, signing_key=signing_key, require_signing=require_signing)
     try:
-        status = link.wait_heartbeat(timeout_s)
+        link.wait_heartbeat(timeout_s)
         names = list(dict.fromkeys([*VEHICLE_PARAMS, *(name for name, _ in mission.autopilot_params)]))
-        values = {name: float(value) for name, value in link.read_params(names, PARAMS_TIMEOUT_S).items()}
+        values = {name: float(value) for name, value in link.params.read(names, PARAMS_TIMEOUT_S).items()}
         heartbeat = link.messages.get("HEARTBEAT")
         vehicle = VehicleLimits.from_params(values, heartbeat.type if heartbeat is not None else None)
         builtin = is_builtin_vehicle(link)
         absent = {name for name, _ in mission.autopilot_params if name not in values}
-        errors = mission_errors(mission, vehicle, values, link.param_types, absent)
+        errors = mission_errors(mission, vehicle, values, link.params.types, absent)
         warnings = []
         if vehicle.assumed:
             warnings.append(f"the vehicle gave no {', '.join(vehicle.assumed)}: PX4's default assumed")
@@ -62,7 +62,7 @@ def check_on_vehicle(
         ]
         # The limits as the vehicle has them now: without --set-params, what a flight gets.
         warnings += [f"{mission.path}: {text}" for text in mission_warnings(mission, vehicle, None, builtin)]
-        kind = "the built-in vehicle" if builtin else f"MAV_AUTOPILOT {status.autopilot}"
+        kind = "the built-in vehicle" if builtin else f"MAV_AUTOPILOT {link.status.autopilot}"
         line = f"vehicle sysid {link.target_system} on {link.url} ({kind}): {vehicle.describe()}"
         return VehicleCheck(vehicle, line, warnings, errors)
     finally:

@@ -1,12 +1,16 @@
-"""The ``flight.csv`` columns (docs/contracts.md §5) and the formatting of one row.
+"""The ``flight.csv`` columns (docs/contracts.md §5), one control step's row in their order, and its formatting.
 
 Frames and units: x, y, z are local NED (north, east, down) in metres and m/s; ``t_s`` is mission
-time in seconds, ``time_boot_ms`` the vehicle's clock in milliseconds.
+time in seconds, ``time_boot_ms`` the vehicle's clock in milliseconds. :func:`flight_row` is the
+one place that puts values in column order.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Protocol
+
+from annpd_cli.state import Estimate, Quaternion, Reference, Vector3
 
 FLIGHT_CSV_COLUMNS: tuple[str, ...] = (
     "time_boot_ms", "t_s", "phase", "phase_type", "mode", "armed", "landed_state",
@@ -25,8 +29,91 @@ INT_COLUMNS: frozenset[str] = frozenset({"time_boot_ms", "phase"})
 BOOL_COLUMNS: frozenset[str] = frozenset({"armed"})
 TEXT_COLUMNS: frozenset[str] = frozenset({"phase_type", "mode", "landed_state", "failed_motors", "event", "fault"})
 
-# Several events logged in one control step share the ``event`` field, separated by this.
+# Several events logged in one control step share the ``event`` field, separated by this (and
+# so do the motor numbers in ``failed_motors``).
 EVENT_SEPARATOR = ";"
+# The setpoint's columns, u_pd_x to hover_thrust_var: empty while no controller flies.
+_NO_SETPOINT: tuple[None, ...] = (None,) * (
+    FLIGHT_CSV_COLUMNS.index("hover_thrust_var") - FLIGHT_CSV_COLUMNS.index("u_pd_x") + 1
+)
+
+
+class SetpointFields(Protocol):
+    """What a row reads of a control step's setpoint (:class:`annpd_cli.control.Setpoint`)."""
+
+    @property
+    def u_pd(self) -> Vector3 | None: ...
+    @property
+    def u_ann(self) -> Vector3 | None: ...
+    @property
+    def alpha(self) -> Vector3 | None: ...
+    @property
+    def attitude_q_wxyz(self) -> Quaternion | None: ...
+    @property
+    def thrust(self) -> float | None: ...
+    @property
+    def position_ned_m(self) -> Vector3 | None: ...
+    @property
+    def velocity_ned_mps(self) -> Vector3 | None: ...
+    @property
+    def hover_thrust(self) -> float | None: ...
+    @property
+    def hover_thrust_var(self) -> float | None: ...
+    @property
+    def fault(self) -> str | None: ...
+
+
+def flight_row(
+    time_boot_ms: int,
+    t_s: float | None,
+    phase: int,
+    phase_type: str,
+    mode: str,
+    armed: bool,
+    landed_state: str,
+    reference: Reference,
+    estimate: Estimate,
+    setpoint: SetpointFields | None,
+    failed_motors: set[int],
+    events: list[str],
+) -> list[object]:
+    """One control step's values in FLIGHT_CSV_COLUMNS order.
+
+    Args:
+        time_boot_ms: the state sample's vehicle time (ms).
+        t_s: mission time (s); None before the mission.
+        phase, phase_type: the 1-based phase and its type (0 and ``"preflight"`` before the mission).
+        mode, armed, landed_state: what the vehicle says (PX4 mode name, armed, land detector state name).
+        reference, estimate: local NED; the error is their difference.
+        setpoint: what the controller gave (None while none flies: its columns stay empty).
+        failed_motors: the motors off (numbers, written sorted).
+        events: this step's event tokens (``motor_failure:2``, ``touchdown``, ...).
+    """
+    rp, ep = reference.position_ned_m, estimate.position_ned_m
+    row: list[object] = [time_boot_ms, t_s, phase, phase_type, mode, int(armed), landed_state]
+    row += rp
+    row += reference.velocity_ned_mps
+    row += ep
+    row += estimate.velocity_ned_mps
+    row += (rp[0] - ep[0], rp[1] - ep[1], rp[2] - ep[2])
+    if setpoint is None:
+        row += _NO_SETPOINT
+    else:
+        row += _triple(setpoint.u_pd) + _triple(setpoint.u_ann) + _triple(setpoint.alpha)
+        row += list(setpoint.attitude_q_wxyz) if setpoint.attitude_q_wxyz is not None else [None] * 4
+        row.append(setpoint.thrust)
+        row += _triple(setpoint.position_ned_m) + _triple(setpoint.velocity_ned_mps)
+        row += [setpoint.hover_thrust, setpoint.hover_thrust_var]
+    row += [
+        EVENT_SEPARATOR.join(str(m) for m in sorted(failed_motors)),
+        EVENT_SEPARATOR.join(events),
+        setpoint.fault if setpoint is not None and setpoint.fault else "",
+    ]
+    return row
+
+
+def _triple(values: Vector3 | None) -> list[float | None]:
+    return list(values) if values is not None else [None, None, None]
 
 
 def format_field(value: object) -> str:

@@ -23,7 +23,9 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from .connection import Link, LinkTimeout, PendingCommand, result_name
+from .commands import PendingCommand, result_name
+from .errors import LinkTimeout
+from .system import Link
 
 ATTEMPTS = 3
 CONFIRM_S = 1.5  # per attempt, after the ACK: one 1 Hz heartbeat and a margin (QGroundControl: 1.3 s)
@@ -62,7 +64,7 @@ class ModeChange:
     def _send(self) -> PendingCommand:
         self.attempts += 1
         self._accepted_at_s = None
-        return self._link.send_set_mode(self.mode, before_next_setpoint=self._before_next_setpoint)
+        return self._link.modes.send(self.mode, before_next_setpoint=self._before_next_setpoint)
 
     def poll(self, now_s: float) -> bool:
         """Advance at time ``now_s`` (s, the clock the caller chose); True once done."""
@@ -74,8 +76,8 @@ class ModeChange:
             return True
         if self._refusing is not None:
             what, since_s = self._refusing
-            if self._warning_texts() or now_s - since_s >= TEXT_WAIT_S:
-                self.refusal = self._words(what)
+            if status.warnings_since(self._texts_seen) or now_s - since_s >= TEXT_WAIT_S:
+                self.refusal = f"the vehicle {what}{status.said_since(self._texts_seen)}"
                 return True
             return False
         pending = self._pending
@@ -97,20 +99,6 @@ class ModeChange:
             return False
         self._refusing = (f"did not switch to {self.mode}: {why} after {self.attempts} tries", now_s)
         return self.poll(now_s)
-
-    def _warning_texts(self) -> list[str]:
-        """The vehicle's warnings (and worse) since the request."""
-        return [
-            text
-            for severity, text in self._link.status.status_texts[self._texts_seen :]
-            if severity <= mavlink.MAV_SEVERITY_WARNING
-        ]
-
-    def _words(self, what: str) -> str:
-        """The refusal's line: ``what``, and the vehicle's last warning since the request."""
-        texts = self._warning_texts()
-        said = f" (it said: {texts[-1]!r})" if texts else ""
-        return f"the vehicle {what}{said}"
 
 
 def change_mode(link: Link, mode: str) -> ModeChange:

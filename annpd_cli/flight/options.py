@@ -1,0 +1,48 @@
+"""What ``annpd fly`` is asked to do, and where it says and asks things: the flight's option types.
+
+Both ``flight/fly.py`` (which opens the log and the link) and ``flight/session.py`` (the flight
+over the link) take them; they live here so that neither imports the other for them.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..control import ControllerGains
+from ..mission import Mission
+from .landing import FALLBACK_AFTER_S
+
+Say = Callable[[str], None]
+"""Where one-line progress messages go."""
+Confirm = Callable[[str], bool]
+"""Asks a yes/no question before arming a real vehicle."""
+
+
+@dataclass
+class FlyOptions:
+    """Everything ``annpd fly`` was asked to do (see ``annpd fly --help`` for each option)."""
+
+    mission: Mission
+    mission_path: Path
+    controller: str = "annpd"
+    connect: str | None = None
+    speed: str = "1"
+    instance: int | None = None
+    seed: int | None = None
+    log_dir: Path = Path("logs")
+    yes: bool = False
+    signing_key: bytes | None = None
+    require_signing: bool = False
+    gains: ControllerGains | None = None
+    """The flown controller's gains (None: its defaults); PID_FCU's are set on the built-in vehicle."""
+    command_line: list[str] = field(default_factory=lambda: list(sys.argv))
+    #: Mission seconds after the plan's end without touchdown before AUTO.LAND (flight/landing.py).
+    landing_fallback_after_s: float = FALLBACK_AFTER_S
+    #: Further ``python -m sim`` arguments for the built-in vehicle, after the mission's (e.g.
+    #: ``["--param", "MPC_THR_HOVER=0.2"]``, docs/contracts.md §2); ignored with ``connect``.
+    vehicle_args: list[str] = field(default_factory=list)
+    #: ``--set-params``: on a real vehicle, set the autopilot parameters that differ (and restore them).
+    set_params: bool = False
