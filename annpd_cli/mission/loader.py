@@ -309,28 +309,12 @@ def _parse_event(table: _Table, phase_count: int) -> EventSpec:
 
 def _read_trajectory(table: _Table, mission_path: Path, file: str, absolute: bool, limits: FlightLimits) -> Trajectory:
     """The trajectory phase's CSV (relative to the mission file), checked row by row."""
-    if "\0" in file:
-        raise table.error("file", "a file name cannot hold a NUL character")
     csv_path = mission_path.parent / file
     csv_text = str(csv_path)
-    try:
-        data = read_file_at_most(csv_path, MAX_TRAJECTORY_FILE_BYTES)
-    except FileNotFoundError:
-        raise table.error("file", f"no such file: {csv_text}") from None
-    except OSError as error:
-        raise table.error("file", f"cannot read {csv_text}: {error.strerror or error}") from None
-    if data is None:
-        raise table.error("file", f"{csv_text} is larger than {MAX_TRAJECTORY_FILE_BYTES >> 20} MiB")
-    try:
-        # Lines are what "\n" separates, as editors and the error's line number count them.
-        rows = data.decode("utf-8").split("\n")
-    except UnicodeDecodeError as error:
-        line = data[: error.start].count(b"\n") + 1
-        raise MissionError(csv_text, line, "row", f"not UTF-8 text ({error.reason})") from None
     times: list[float] = []
     points: list[Vector3] = []
     lines: list[int] = []
-    for line, row in enumerate(rows, start=1):
+    for line, row in enumerate(_trajectory_lines(table, csv_path, file), start=1):
         stripped = row.strip()
         if not stripped or stripped.startswith("#"):
             continue
@@ -339,37 +323,8 @@ def _read_trajectory(table: _Table, mission_path: Path, file: str, absolute: boo
             continue  # the header
         if len(times) == MAX_TRAJECTORY_ROWS:
             raise MissionError(csv_text, line, "row", f"more than {MAX_TRAJECTORY_ROWS} rows")
-        if len(cells) != len(TRAJECTORY_COLUMNS):
-            raise MissionError(
-                csv_text,
-                line,
-                "row",
-                f"expected {len(TRAJECTORY_COLUMNS)} values ({','.join(TRAJECTORY_COLUMNS)}), got {len(cells)}",
-            )
-        values = []
-        for column, cell in zip(TRAJECTORY_COLUMNS, cells, strict=True):
-            try:
-                value = float(cell)
-            except ValueError:
-                raise MissionError(csv_text, line, column, f"not a number: {cell!r}") from None
-            if not math.isfinite(value):
-                raise MissionError(csv_text, line, column, f"not a finite number: {cell!r}")
-            values.append(value)
-        t_s, north_m, east_m, altitude_m = values
-        if not times and t_s != 0.0:
-            raise MissionError(csv_text, line, "t_s", f"the first row must be at t_s = 0 (phase time), got {t_s:g}")
-        if times and t_s <= times[-1]:
-            raise MissionError(
-                csv_text, line, "t_s", f"{t_s:g} s does not come after the previous row's {times[-1]:g} s"
-            )
-        if times and t_s - times[-1] < MIN_ROW_STEP_S:
-            raise MissionError(
-                csv_text,
-                line,
-                "t_s",
-                f"{t_s:g} s is {t_s - times[-1]:.3g} s after the previous row; rows must be at least "
-                f"{MIN_ROW_STEP_S:g} s apart",
-            )
+        t_s, north_m, east_m, altitude_m = _trajectory_row(cells, csv_text, line)
+        _check_row_time(t_s, times[-1] if times else None, csv_text, line)
         point = (north_m, east_m, -altitude_m)
         if times:
             _check_row_speed(points[-1], point, t_s - times[-1], csv_text, lines[-1], line, limits)
@@ -386,6 +341,67 @@ def _read_trajectory(table: _Table, mission_path: Path, file: str, absolute: boo
         points_ned_m=tuple(points),
         csv_lines=tuple(lines),
     )
+
+
+def _trajectory_lines(table: _Table, csv_path: Path, file: str) -> list[str]:
+    """The trajectory CSV's lines, what "\\n" separates (as editors and the errors count them)."""
+    if "\0" in file:
+        raise table.error("file", "a file name cannot hold a NUL character")
+    csv_text = str(csv_path)
+    try:
+        data = read_file_at_most(csv_path, MAX_TRAJECTORY_FILE_BYTES)
+    except FileNotFoundError:
+        raise table.error("file", f"no such file: {csv_text}") from None
+    except OSError as error:
+        raise table.error("file", f"cannot read {csv_text}: {error.strerror or error}") from None
+    if data is None:
+        raise table.error("file", f"{csv_text} is larger than {MAX_TRAJECTORY_FILE_BYTES >> 20} MiB")
+    try:
+        return data.decode("utf-8").split("\n")
+    except UnicodeDecodeError as error:
+        line = data[: error.start].count(b"\n") + 1
+        raise MissionError(csv_text, line, "row", f"not UTF-8 text ({error.reason})") from None
+
+
+def _trajectory_row(cells: list[str], csv_text: str, line: int) -> tuple[float, float, float, float]:
+    """One row's (t_s, north_m, east_m, altitude_m), each a finite number."""
+    if len(cells) != len(TRAJECTORY_COLUMNS):
+        raise MissionError(
+            csv_text,
+            line,
+            "row",
+            f"expected {len(TRAJECTORY_COLUMNS)} values ({','.join(TRAJECTORY_COLUMNS)}), got {len(cells)}",
+        )
+    values = []
+    for column, cell in zip(TRAJECTORY_COLUMNS, cells, strict=True):
+        try:
+            value = float(cell)
+        except ValueError:
+            raise MissionError(csv_text, line, column, f"not a number: {cell!r}") from None
+        if not math.isfinite(value):
+            raise MissionError(csv_text, line, column, f"not a finite number: {cell!r}")
+        values.append(value)
+    t_s, north_m, east_m, altitude_m = values
+    return t_s, north_m, east_m, altitude_m
+
+
+def _check_row_time(t_s: float, previous_t_s: float | None, csv_text: str, line: int) -> None:
+    """The first row at phase time 0, each later one at least MIN_ROW_STEP_S after the one before."""
+    if previous_t_s is None:
+        if t_s != 0.0:
+            raise MissionError(csv_text, line, "t_s", f"the first row must be at t_s = 0 (phase time), got {t_s:g}")
+        return
+    if t_s <= previous_t_s:
+        message = f"{t_s:g} s does not come after the previous row's {previous_t_s:g} s"
+        raise MissionError(csv_text, line, "t_s", message)
+    if t_s - previous_t_s < MIN_ROW_STEP_S:
+        raise MissionError(
+            csv_text,
+            line,
+            "t_s",
+            f"{t_s:g} s is {t_s - previous_t_s:.3g} s after the previous row; rows must be at least "
+            f"{MIN_ROW_STEP_S:g} s apart",
+        )
 
 
 def _check_row_speed(
