@@ -17,6 +17,7 @@ from collections.abc import Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from .errors import HeartbeatLost, LinkTimeout
+from .extra_messages import ExtraRejected, decode_extra
 from .signing import signing_timestamp_now
 from .transport import Transport, open_transport
 from .url import LinkUrl, parse_url
@@ -146,6 +147,16 @@ class Connection:
             if msg.reason == "Invalid signature":
                 self.rejected_signatures += 1
             return
+        if isinstance(msg, mavlink.MAVLink_unknown):
+            # ESC telemetry and events, which pymavlink's dialect lacks (checked here), or nothing we read.
+            try:
+                extra = decode_extra(self.mav, msg.get_msgbuf(), allow_unsigned=not self.require_signing)
+            except ExtraRejected as exc:
+                self.rejected_signatures += exc.signature
+                return
+            if extra is None:
+                return
+            msg, msg_type = extra, extra.get_type()
         packet = msg.get_msgbuf()
         if (
             self._signing
