@@ -32,6 +32,7 @@ max_jerk_mps3 = 4.0
 seed = 1
 mass_kg = 2.2
 params = { MPC_THR_HOVER = 0.3 }
+esc_telemetry = true
 [vehicle.wind]
 speed_mps = 1.0
 from_deg = 10.0
@@ -41,6 +42,12 @@ params = { MPC_XY_VEL_MAX = 12.0 }
 [geofence]
 radius_m = 100.0
 max_altitude_m = 20.0
+[failure]
+response = "divert"
+model_free = "warn"
+altitude_m = 10.0
+speed_mps = 2.0
+hover_s = 3.0
 """
 TAKEOFF = '[[phase]]\ntype = "takeoff"\naltitude_m = 5.0\nspeed_mps = 1.0\n'
 LAND = '[[phase]]\ntype = "land"\nat = [0.0, 0.0]\nspeed_mps = 2.0\ndescent_mps = 0.5\n'
@@ -52,7 +59,7 @@ MIDDLE = {
     "waypoints": "points = [[5.0, 0.0, 5.0]]\nspeed_mps = 2.0\n",
     "trajectory": 'file = "t.csv"\nabsolute = false\n',
 }
-EVENT = '[[event]]\ntype = "motor_failure"\nmotor = 1\nphase = 2\nafter_s = 1.0\n'
+EVENT = '[[event]]\ntype = "motor_failure"\nmotor = 1\nphase = 2\nafter_s = 1.0\nannounced = false\nkind = "prop"\n'
 EVENT_AT = '[[event]]\ntype = "motor_failure"\nmotor = 2\nat_s = 1.0\n'
 CSV = "t_s,north_m,east_m,altitude_m\n0,0,0,0\n1,0.5,0,0\n"
 
@@ -134,6 +141,8 @@ TIED_KEYS = {
     ("top", "[settings] reference"): 'only used with reference = "smooth"',  # the smooth limits are written
     ("event", "at_s"): "not neither",  # give at_s, or phase and after_s
     ("event", "phase"): "not neither",
+    ("event", "announced"): "only an unannounced failure",  # the kind is written
+    ("top", "[failure] response"): 'only used with response = "divert"',  # its altitude and speed are written
 }
 
 

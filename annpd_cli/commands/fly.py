@@ -35,7 +35,8 @@ def fly_options(
     Raises:
         BadInput: a bad option, or one that does not apply (``--speed`` or ``--instance`` with
             ``--connect``; PID_FCU's gains, which are PX4 parameters, for a real autopilot).
-        SigningKeyError, GainsError, MissionError: a bad file (its own one-line error).
+        SigningKeyError, GainsError, MissionError: a bad file (its own one-line error), or with
+            ``--connect`` a mission whose failure is unannounced (the built-in vehicle's only).
     """
     from annpd_cli.control import FcuGains, load_gains
     from annpd_cli.flight.fly import FlyOptions
@@ -55,8 +56,16 @@ def fly_options(
             f"--gains {gains}: PID_FCU's gains are PX4 parameters set on the built-in vehicle; "
             "on a real autopilot set them there"
         )
+    mission = load_mission(mission_file)
+    unannounced = mission.unannounced_events()
+    if connect is not None and unannounced:
+        raise mission.source.error(
+            f"event[{unannounced[0].index}].announced",
+            "an unannounced failure is the built-in vehicle's own (it fails the rotor on its clock); "
+            "PX4 cannot schedule one: fly without --connect, or inject it with annpd fail motor",
+        )
     return FlyOptions(
-        mission=load_mission(mission_file),
+        mission=mission,
         mission_path=mission_file,
         controller=controller,
         connect=connect,

@@ -36,6 +36,7 @@ from annpd_cli.mission.locate import locate_lines
 from annpd_cli.mission.model import (
     Dash,
     EventSpec,
+    FailureResponse,
     Geofence,
     Hover,
     Land,
@@ -78,7 +79,8 @@ class Mission:
     ``rate_hz`` is the control rate (LOCAL_POSITION_NED is requested at it); ``reference_kind`` is
     "paper" or "smooth" (see ``plan.py``); ``yaw_deg`` the constant yaw reference (compass).
     ``autopilot_params`` are the PX4 parameters the mission needs of any autopilot, (name, value)
-    in file order (``[autopilot] params``); ``limits`` the speeds its legs were held to.
+    in file order (``[autopilot] params``); ``limits`` the speeds its legs were held to;
+    ``failure`` what the flight does once it detects a motor failure (``[failure]``).
     """
 
     path: Path
@@ -94,10 +96,12 @@ class Mission:
     source: SourceMap = field(repr=False)
     autopilot_params: tuple[tuple[str, float], ...] = ()
     limits: FlightLimits = field(default_factory=FlightLimits)
+    failure: FailureResponse = field(default_factory=FailureResponse)
 
     def vehicle_args(self, seed_override: int | None = None) -> list[str]:
-        """Arguments for ``python -m sim`` (docs/contracts.md §2) from ``[vehicle]``; the seed is
-        ``seed_override`` when given (``annpd fly --seed``)."""
+        """Arguments for ``python -m sim`` (docs/contracts.md §2) from ``[vehicle]`` and the
+        unannounced failures (each ``after_arm_s`` its mission time: mission t = 0 comes a sample or
+        two after arming); the seed is ``seed_override`` when given (``annpd fly --seed``)."""
         vehicle = self.vehicle
         args = [
             "--seed",
@@ -113,7 +117,16 @@ class Mission:
             args += ["--mass-kg", repr(vehicle.mass_kg)]
         for name, value in vehicle.params:
             args += ["--param", f"{name}={value!r}"]
+        if not vehicle.esc_telemetry:
+            args.append("--no-esc-telemetry")
+        for event in self.plan(ZERO3).events:
+            if not event.announced:
+                args += ["--failure", f"motor={event.motor},kind={event.kind},after_arm_s={event.t_s!r}"]
         return args
+
+    def unannounced_events(self) -> list[EventSpec]:
+        """The events the built-in vehicle makes happen itself (``announced = false``)."""
+        return [event for event in self.events if not event.announced]
 
     def plan(self, start_position_ned_m: Vector3) -> Plan:
         """Plan the mission from where the vehicle is at mission t = 0 (NED metres from home).
@@ -200,6 +213,7 @@ def _parse_mission(document: dict[str, Any], source: SourceMap, mission_path: Pa
     points = _PointCount()
     phases = tuple(_parse_phase(table, len(phase_tables), mission_path, points, limits) for table in phase_tables)
     events = tuple(_parse_event(table, len(phases)) for table in top.tables(find_key(MISSION_KEYS, "event")))
+    failure = _parse_failure(top.table(find_key(MISSION_KEYS, "failure")), fence["max_altitude_m"])
     return Mission(
         path=mission_path,
         name=name,
@@ -214,6 +228,7 @@ def _parse_mission(document: dict[str, Any], source: SourceMap, mission_path: Pa
             wind_from_deg=wind["from_deg"],
             turbulence=wind["turbulence"],
             params=vehicle["params"] or (),
+            esc_telemetry=vehicle["esc_telemetry"],
         ),
         geofence=Geofence(radius_m=fence["radius_m"], max_altitude_m=fence["max_altitude_m"]),
         phases=phases,
@@ -221,6 +236,7 @@ def _parse_mission(document: dict[str, Any], source: SourceMap, mission_path: Pa
         source=source,
         autopilot_params=autopilot_params,
         limits=limits,
+        failure=failure,
     )
 
 
@@ -297,6 +313,10 @@ def _parse_event(table: _Table, phase_count: int) -> EventSpec:
     if table.has("after_s") and not table.has("phase"):
         raise table.error("after_s", "after_s counts from the start of a phase: give phase too")
     value = table.read_all(at_most={"phase": phase_count})
+    if not value["announced"] and kind != "motor_failure":
+        raise table.error("announced", "only a motor_failure can be unannounced (the vehicle's failures are for good)")
+    if table.has("kind") and value["announced"]:
+        raise table.error("kind", "only an unannounced failure (announced = false) has a kind")
     return EventSpec(
         index=table.number_in_array,
         motor=motor,
@@ -304,6 +324,26 @@ def _parse_event(table: _Table, phase_count: int) -> EventSpec:
         at_s=value["at_s"],
         phase=value["phase"],
         after_s=value["after_s"],
+        announced=value["announced"],
+        kind=value["kind"],
+    )
+
+
+def _parse_failure(table: _Table, ceiling_m: float | None) -> FailureResponse:
+    value = table.read_all()
+    altitude_m = value["altitude_m"]
+    if altitude_m is not None and ceiling_m is not None and altitude_m > ceiling_m:
+        raise table.error("altitude_m", f"{altitude_m:g} m is above the geofence's ceiling, {ceiling_m:g} m")
+    if value["response"] != "divert":
+        for key in ("altitude_m", "speed_mps"):
+            if table.has(key):
+                raise table.error(key, 'only used with response = "divert"')
+    return FailureResponse(
+        response=value["response"],
+        model_free=value["model_free"],
+        altitude_m=altitude_m,
+        speed_mps=value["speed_mps"],
+        hover_s=value["hover_s"],
     )
 
 

@@ -16,6 +16,13 @@ from annpd_cli.state import Vector3
 PHASE_TYPES = ("takeoff", "hover", "dash", "mapping", "waypoints", "trajectory", "land")
 REFERENCE_KINDS = ("paper", "smooth")
 TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
+# How the built-in vehicle fails a rotor unannounced (``python -m sim --failure ...,kind=K``): the
+# motor stops though commanded, it loses its propeller, or its ESC dies (its telemetry stops).
+FAILURE_KINDS = ("stop", "prop", "esc")
+# What a flight does once it detects a failure ([failure] response).
+RESPONSES = ("continue", "divert", "land")
+# What a detection by the model-free detector alone does ([failure] model_free).
+MODEL_FREE_ACTIONS = ("respond", "warn")
 
 
 @dataclass(frozen=True)
@@ -39,6 +46,7 @@ class VehicleConfig:
     wind_from_deg: float = 0.0  # compass direction the wind blows from (meteorological)
     turbulence: str = "none"  # one of TURBULENCE_LEVELS (Dryden, MIL-F-8785C)
     params: tuple[tuple[str, float], ...] = ()
+    esc_telemetry: bool = True  # DShot ESCs reporting rpm and current; False: PWM ESCs (PX4 SITL's SIH)
 
 
 @dataclass(frozen=True)
@@ -147,7 +155,10 @@ Phase = Takeoff | Hover | Dash | Mapping | Waypoints | Trajectory | Land
 @dataclass(frozen=True)
 class EventSpec:
     """A ``[[event]]`` as written: a motor fails (or is restored) at mission time ``at_s``, or
-    ``after_s`` after phase ``phase`` starts. Exactly one of ``at_s`` and ``phase`` is set."""
+    ``after_s`` after phase ``phase`` starts. Exactly one of ``at_s`` and ``phase`` is set.
+
+    ``announced`` False: the built-in vehicle fails the rotor itself, as ``kind`` (one of
+    ``FAILURE_KINDS``), unannounced to annpd; only a failure can be unannounced."""
 
     index: int
     motor: int  # 1-based: the paper's numbering on the built-in Y6 (docs/contracts.md §1), PX4's elsewhere
@@ -155,6 +166,25 @@ class EventSpec:
     at_s: float | None
     phase: int | None
     after_s: float
+    announced: bool = True
+    kind: str = "stop"
+
+
+@dataclass(frozen=True)
+class FailureResponse:
+    """The ``[failure]`` table: what the flight does once it detects a motor failure.
+
+    ``response`` (one of ``RESPONSES``): fly the plan on, divert to the secure site (the land
+    phase's site: climb to ``altitude_m``, or hold when higher; fly there at ``speed_mps``; hold
+    ``hover_s``; land), or land where it is (hold ``hover_s``, land). ``model_free`` (one of
+    ``MODEL_FREE_ACTIONS``): whether a detection by the model-free detector alone triggers it.
+    ``altitude_m`` None: the plan's altitude where its land phase begins."""
+
+    response: str = "continue"
+    model_free: str = "respond"
+    altitude_m: float | None = None
+    speed_mps: float = 2.0
+    hover_s: float = 3.0
 
 
 def phase_type(phase: Phase) -> str:

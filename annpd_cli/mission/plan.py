@@ -32,6 +32,7 @@ its phase really starts (validation requires them to coincide within
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from bisect import bisect_right
 from collections.abc import Iterable
@@ -97,11 +98,14 @@ class PlannedPhase:
 
 @dataclass(frozen=True)
 class MotorEvent:
-    """A motor failing (``restore`` False) or coming back (True) at mission time ``t_s``."""
+    """A motor failing (``restore`` False) or coming back (True) at mission time ``t_s``;
+    ``announced`` False: the built-in vehicle fails it itself, as ``kind`` (``model.FAILURE_KINDS``)."""
 
     motor: int  # 1-6, the paper's numbering
     restore: bool
     t_s: float
+    announced: bool = True
+    kind: str = "stop"
 
 
 class Plan:
@@ -217,20 +221,7 @@ def build_plan(
                 f"the mission would last {t_end_s:.6g} s by the end of this phase; at most "
                 f"{MAX_MISSION_DURATION_S:g} s",
             )
-        length_m, peaks = builder.length_and_peak_speeds(first_piece, t_start_s, t_end_s)
-        planned.append(
-            PlannedPhase(
-                type=phase_type(phase),
-                index=phase.index,
-                t_start_s=t_start_s,
-                t_end_s=t_end_s,
-                length_m=length_m,
-                peak_speed_mps=peaks[0],
-                peak_horizontal_mps=peaks[1],
-                peak_climb_mps=peaks[2],
-                peak_descent_mps=peaks[3],
-            )
-        )
+        planned.append(_planned(builder, phase_type(phase), phase.index, first_piece, t_start_s, t_end_s))
     builder.hold_forever()
     duration_s = planned[-1].t_end_s
     north_m, east_m, _ = builder.position
@@ -286,7 +277,91 @@ def _resolve_events(
                     f"event[{event.index}].motor", f"motor {event.motor} fails at {t_s:.2f} s but has already failed"
                 )
             (failed_motors.discard if event.restore else failed_motors.add)(event.motor)
-    return [MotorEvent(motor=event.motor, restore=event.restore, t_s=t_s) for t_s, event in timed]
+    return [
+        MotorEvent(motor=event.motor, restore=event.restore, t_s=t_s, announced=event.announced, kind=event.kind)
+        for t_s, event in timed
+    ]
+
+
+def response_plan(
+    flown: Plan,
+    t_s: float,
+    start_ned_m: Vector3,
+    site_ne_m: tuple[float, float] | None,
+    *,
+    altitude_m: float,
+    speed_mps: float,
+    hover_s: float,
+    descent_mps: float,
+    smooth_limits: SmoothLimits,
+    limits: FlightLimits,
+) -> Plan:
+    """``flown`` up to mission time ``t_s``, then a landing from ``start_ned_m`` (where the vehicle is).
+
+    With a ``site_ne_m`` (the divert): climb straight up to ``altitude_m`` above home (or hold the
+    altitude when higher), fly there to above the site at ``speed_mps`` (phase ``divert``), hold
+    ``hover_s``, land (descend at ``descent_mps``). Without (land where it is): hold ``hover_s``
+    at ``start_ned_m``, land. The legs are of ``flown``'s reference kind; the climb is held to the
+    vehicle's climb limit. The phases up to ``t_s`` are kept (the last one cut at ``t_s``), the
+    motor events after ``t_s`` too. Never raises: the site and the altitude were validated with the
+    mission; the straight path between two points inside the cylindrical geofence stays inside it.
+    """
+    builder = _Builder(
+        start_ned_m, flown.reference_kind, smooth_limits, Geofence(), SourceMap("", {}), validate=False, limits=limits
+    )
+    kept = bisect_right(flown._piece_starts_s, t_s)
+    builder.piece_starts_s = flown._piece_starts_s[:kept]
+    builder.pieces = flown._pieces[:kept]
+    builder.t_s = t_s
+    phases = [
+        dataclasses.replace(phase, t_end_s=min(phase.t_end_s, t_s)) for phase in flown.phases if phase.t_start_s < t_s
+    ]
+    if site_ne_m is not None:
+        first = len(builder.pieces)
+        north_m, east_m, down_m = start_ned_m
+        cruise_z_m = min(down_m, -altitude_m)
+        builder._leg((north_m, east_m, cruise_z_m), min(speed_mps, limits.climb_speed_mps), "")
+        builder._leg((site_ne_m[0], site_ne_m[1], cruise_z_m), speed_mps, "")
+        phases.append(_planned(builder, "divert", len(phases) + 1, first, t_s, builder.t_s))
+    if hover_s > 0.0:
+        first, hover_start_s = len(builder.pieces), builder.t_s
+        builder._hold(hover_s)
+        phases.append(_planned(builder, "hover", len(phases) + 1, first, hover_start_s, builder.t_s))
+    first, land_start_s = len(builder.pieces), builder.t_s
+    land = Land(len(phases) + 1, at_ne_m=None, speed_mps=speed_mps, descent_mps=descent_mps)
+    land_end_s = builder.add(land)
+    phases.append(_planned(builder, "land", land.index, first, land_start_s, land_end_s))
+    builder.hold_forever()
+    north_m, east_m, _ = builder.position
+    return Plan(
+        reference_kind=flown.reference_kind,
+        yaw_rad=flown._yaw_rad,
+        piece_starts_s=builder.piece_starts_s,
+        pieces=builder.pieces,
+        phases=phases,
+        events=[event for event in flown.events if event.t_s > t_s],
+        duration_s=land_end_s,
+        landing_site_ned_m=(north_m, east_m, 0.0),
+    )
+
+
+def _planned(
+    builder: _Builder, kind: str, index: int, first_piece: int, t_start_s: float, t_end_s: float
+) -> PlannedPhase:
+    """The phase of ``kind`` over [``t_start_s``, ``t_end_s``], whose pieces the builder appended
+    from ``first_piece`` on: its length and peak speeds."""
+    length_m, peaks = builder.length_and_peak_speeds(first_piece, t_start_s, t_end_s)
+    return PlannedPhase(
+        type=kind,
+        index=index,
+        t_start_s=t_start_s,
+        t_end_s=t_end_s,
+        length_m=length_m,
+        peak_speed_mps=peaks[0],
+        peak_horizontal_mps=peaks[1],
+        peak_climb_mps=peaks[2],
+        peak_descent_mps=peaks[3],
+    )
 
 
 class _Builder:

@@ -23,7 +23,14 @@ from dataclasses import dataclass
 from typing import Final, Literal
 
 from annpd_cli.mission.autopilot import DEFAULT_MAX_MOTOR, PARAM_NAME_CHARS, VEHICLE_PARAMS
-from annpd_cli.mission.model import PHASE_TYPES, REFERENCE_KINDS, TURBULENCE_LEVELS
+from annpd_cli.mission.model import (
+    FAILURE_KINDS,
+    MODEL_FREE_ACTIONS,
+    PHASE_TYPES,
+    REFERENCE_KINDS,
+    RESPONSES,
+    TURBULENCE_LEVELS,
+)
 
 # -- bounds ------------------------------------------------------------------------------------------
 
@@ -67,6 +74,12 @@ MAX_DESCENT_SPEED_MPS: Final = VEHICLE_PARAMS["MPC_Z_VEL_MAX_DN"].maximum
 DEFAULT_TAKEOFF_SPEED_MPS: Final = 1.5  # PX4 MPC_TKO_SPEED (multicopter_takeoff_land_params.c)
 DEFAULT_LAND_SPEED_MPS: Final = 5.0  # PX4 MPC_XY_CRUISE (multicopter_autonomous_params.c)
 DEFAULT_DESCENT_MPS: Final = 0.7  # PX4 MPC_LAND_SPEED
+# The divert's speed to the secure site: the paper's mapping speed, which its Y6 holds on five rotors.
+DEFAULT_DIVERT_SPEED_MPS: Final = 2.0
+# Held over the site before the descent: paper.toml's hold, without which ANN-PD on five rotors
+# touched down 2 m off the site (it trails the reference by 1-3 m).
+DEFAULT_DIVERT_HOVER_S: Final = 3.0
+MAX_DIVERT_HOVER_S: Final = 60.0
 
 EVENT_TYPES: Final = ("motor_failure", "motor_restore")
 
@@ -197,6 +210,9 @@ VEHICLE_KEYS: Final = (
     Key("params", "params", "PX4 parameters the built-in vehicle boots with (`python -m sim --param`, as PX4 "
         "SITL's PX4_PARAM_NAME); the vehicle checks the names", default=None, default_text="none",
         max_items=MAX_PARAMS, bound_text=_PARAMS_BOUND),
+    Key("esc_telemetry", "boolean", "its ESCs report rpm and current (DShot telemetry: ESC_STATUS, ESC_INFO, the "
+        "input of PX4's failure detector); false: PWM ESCs that report nothing, as PX4 SITL's SIH "
+        "(`python -m sim --no-esc-telemetry`)", default=True),
 )  # fmt: skip
 AUTOPILOT_KEYS: Final = (
     Key("params", "params", "PX4 parameters the mission needs of any autopilot: set on the built-in vehicle after "
@@ -288,6 +304,30 @@ EVENT_KEYS: Final = (
         at_least=1, bound_text="an existing phase"),
     Key("after_s", "number", "time from the start of `phase`", unit="s", default=0.0, at_least=0.0,
         bound_text="within the phase"),
+    Key("announced", "boolean", "true: annpd commands the failure (MAV_CMD_INJECT_FAILURE) and knows when it "
+        "came; false: the built-in vehicle fails the rotor on its own clock (`python -m sim --failure`), "
+        "unannounced, as a real rotor fails, and annpd must detect it", default=True,
+        bound_text="false only for a `motor_failure`, on the built-in vehicle (refused with `annpd fly --connect`)"),
+    Key("kind", "string", "how an unannounced failure fails the rotor: the motor stops though commanded, loses "
+        "its propeller, or its ESC dies and stops reporting", default="stop", choices=FAILURE_KINDS,
+        bound_text="only with `announced = false`"),
+)  # fmt: skip
+FAILURE_KEYS: Final = (
+    Key("response", "string", "what the flight does once it detects a motor failure (see Failures): fly the plan "
+        "on; divert to the secure site (the land phase's `at`) and land there; land where it is",
+        default="continue", choices=RESPONSES),
+    Key("model_free", "string", "whether a detection by the model-free detector alone (no verdict of the "
+        "autopilot's, no ESC telemetry) triggers the response, or only says so", default="respond",
+        choices=MODEL_FREE_ACTIONS),
+    Key("altitude_m", "number", "divert: the altitude it flies to the site at, climbing to it (or holding its "
+        "own when higher)", unit="m", default=None, default_text="the plan's where the land phase begins",
+        above=0.0, at_most=MAX_ALTITUDE_M, bound_text="below the geofence's ceiling"),
+    Key("speed_mps", "number", "divert: its speed to the site (one the damaged vehicle can hold)", unit="m/s",
+        default=DEFAULT_DIVERT_SPEED_MPS, above=0.0, at_most=MAX_HORIZONTAL_SPEED_MPS,
+        bound_text="within MPC_XY_VEL_MAX"),
+    Key("hover_s", "number", "divert and land: how long it holds over the site (or where it is) before it "
+        "descends at the land phase's `descent_mps`", unit="s", default=DEFAULT_DIVERT_HOVER_S, at_least=0.0,
+        at_most=MAX_DIVERT_HOVER_S),
 )  # fmt: skip
 
 MISSION_KEYS: Final = (
@@ -302,5 +342,7 @@ MISSION_KEYS: Final = (
         keys=GEOFENCE_KEYS),
     Key("phase", "tables", "the phases, in order: a takeoff first, a land last (below)", default=None,
         min_items=2, max_items=MAX_PHASES),
+    Key("failure", "table", "what the flight does once it detects a motor failure", default=None,
+        keys=FAILURE_KEYS),
     Key("event", "tables", "motor failures and restores (below)", default=None, max_items=MAX_EVENTS),
 )  # fmt: skip
