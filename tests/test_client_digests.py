@@ -75,16 +75,16 @@ after_s = 1.0
 #: controller -> (SHA-256 of flight.csv, SHA-256 of summary.json without its log folder).
 DIGESTS = {
     "annpd": (
-        "150906d8369f84b543de648241615b9d76868b90b2542b9ec73013924ea3ba85",
-        "f9c7403c0aad3272355972292cff587a0f7408169b76d65c56c74463da9fdbd3",
+        "5d8a5888f8e6630df6ab2061d9e3e0d60df944e3df9f52185455876326acb2d3",
+        "75b33c67eec7ebc77292612c8031340dea847387085920484a19b4ca060aa94d",
     ),
     "pid": (
-        "d87005181b01a7b5488369e03b49bbf0eea61fb753dc33d6f517c123f9419b3e",
-        "733cd06e9664b4ee58401abbcf4d2e254b28b68ffd0b87684b699ba429157c2c",
+        "caa770fa3ff00e9ac80bf92ec87e87c09e94582baa2e1f45fba8f093c3bd9e28",
+        "0c4f49b06f15bb3c19ce2fb18d2cd4138e7b0cdf0ec7efa950f6c9fe8a60802b",
     ),
     "fcu": (
-        "4a9246cd5351083a0c3730ecae2751de4529412bb568330c24c32a2ce8f67231",
-        "5fddb60e122de43dcb7acaad95878323a49b8d4e65fb7dbcaead05394b98a760",
+        "930cab40d9629ae737a9931d5f07e9b6e7f5d8b9622cfef8e28a37125483274b",
+        "a3f73b906a0523df89091667977b93300eea65497a0c908bebdb5bdb9fda8002",
     ),
 }
 

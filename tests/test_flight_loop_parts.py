@@ -153,27 +153,9 @@ def test_motor_events_go_out_before_the_setpoint_of_the_first_sample_due():
     assert len(commands.sent) == 3
 
 
-def test_the_status_reader_logs_the_failures_someone_else_injected_once():
-    status = VehicleStatus()
-    failed = {2}
-    reader = StatusReader(status, failed)
-    status.status_texts += [(6, "Armed by external command"), (2, "Failure injected: motor 3 off")]
-    tokens: list[str] = []
-    reader.read_texts(tokens)
-    assert tokens == ["motor_failure:3"] and failed == {2, 3}
-    status.status_texts.append((2, "Failure injected: motor 3 off"))  # already off: nothing new
-    reader.read_texts(tokens)
-    assert tokens == ["motor_failure:3"]
-    reader.motor_count = 4
-    status.status_texts += [(2, "Failure injected: all motors ok"), (2, "Failure injected: all motors off")]
-    reader.read_texts(tokens)
-    assert tokens[1:] == ["motor_restore:2", "motor_restore:3"] + [f"motor_failure:{m}" for m in range(1, 5)]
-    assert failed == {1, 2, 3, 4}
-
-
 def test_the_status_reader_says_what_the_land_detector_says():
     status = VehicleStatus()
-    reader = StatusReader(status, set())
+    reader = StatusReader(status)
     assert not reader.on_ground and reader.landed_state_name == "UNDEFINED"
     status.landed_state = mavlink.MAV_LANDED_STATE_ON_GROUND
     assert reader.on_ground and reader.landed_state_name == "ON_GROUND"

@@ -52,7 +52,7 @@ def documented_tokens() -> set[str]:
     section = text[text.index("## 5. `flight.csv`") : text.index("## 6.")]
     bullet = section[section.index("- `event` is empty") :]
     bullet = bullet[: bullet.find("\n- ", 1)]
-    return set(re.findall(r"^  - `([a-z_]+)(?::<[a-z]+>)?`:", bullet, flags=re.MULTILINE))
+    return set(re.findall(r"^  - `([a-z][a-z0-9_]*)(?::<[a-z]+>)?`:", bullet, flags=re.MULTILINE))
 
 
 def test_contracts_lists_exactly_the_event_tokens_written():

@@ -2,7 +2,9 @@
 
 The vehicle is this test's own ``python -m sim`` on free ports; the flight connects to it as to
 any PX4 (``--connect``, ``--yes``), and the failure comes from a second process on the vehicle's
-ground-station port, as a user would type it in another terminal.
+ground-station port, as a user would type it in another terminal. The flight knows nothing of it
+but what the vehicle says and how it flies: its failure monitor must find it (the stopped motor
+output, the model-free detector), at real time, within 2 s of the cut.
 """
 
 import json
@@ -49,6 +51,7 @@ def test_hover_survives_a_motor_cut_from_another_terminal(tmp_path):
             cut = annpd(
                 "fail", "motor", "3", "--connect", f"udpin://127.0.0.1:{vehicle.gcs_port}", netns=False, timeout_s=30
             )
+            cut_by_s = float(np.nanmax(read_flight_csv(log_dir / "flight.csv")["t_s"]))  # it came before this row
             assert cut.returncode == 0, cut.stderr
             assert "ACCEPTED" in cut.stdout
             assert "CA_FAILURE_MODE" not in cut.stderr  # the built-in vehicle names itself: no PX4 warning
@@ -58,18 +61,20 @@ def test_hover_survives_a_motor_cut_from_another_terminal(tmp_path):
                 flight.kill()
     assert flight.returncode == 0, stderr[-2000:]
     summary = json.loads(stdout.strip().splitlines()[-1])
+    assert summary["failure"] is None  # annpd did not cause it: nothing scripted
+    by = {detection["by"]: detection for detection in summary["detection"]["detectors"]}
+    assert set(by) == {"motor_output", "model_free"} and by["motor_output"]["motor"] == 3, by
+    assert all(8.0 < detection["t_s"] < cut_by_s + 2.0 for detection in by.values()), (cut_by_s, by)
     rows = read_flight_csv(log_dir / "flight.csv")
-    failure_rows = [i for i, event in enumerate(rows["event"]) if "motor_failure:3" in event]
-    assert failure_rows, "the log does not show the failure"
     t = rows["t_s"]
-    t_fail = t[failure_rows[0]]
+    t_fail = summary["detection"]["t_s"]
     error = np.sqrt(rows["err_x_m"] ** 2 + rows["err_y_m"] ** 2 + rows["err_z_m"] ** 2)
     hover_end = summary["phases"][1]["t_end_s"]
     recovered = (t > t_fail + 6.0) & (t < hover_end)
     print(
-        f"failure at t = {t_fail:.2f} s; peak error after it {np.nanmax(error[t > t_fail]):.2f} m; "
-        f"mean error 6 s on {np.nanmean(error[recovered]):.2f} m; altitude drop "
-        f"{summary['failure']['altitude_drop_m']:.2f} m"
+        f"cut before t = {cut_by_s:.2f} s, found at t = {t_fail:.2f} s ({', '.join(sorted(by))}); "
+        f"peak error after it {np.nanmax(error[t > t_fail]):.2f} m; "
+        f"mean error 6 s on {np.nanmean(error[recovered]):.2f} m"
     )
     assert recovered.any()
     assert np.nanmean(error[recovered]) < 1.0, "no recovery after the failure"

@@ -84,22 +84,18 @@ def test_fly_with_connect_refuses_an_unannounced_failure_in_one_line(tmp_path):
     assert f"{path}:" in line and "event[1].announced" in line and "PX4 cannot schedule one" in line
 
 
+def _respond(mission, plan, t_s, here, site, **given):
+    """``response_plan`` of ``plan`` at ``t_s`` from ``here`` at 2 m/s, the mission's limits."""
+    return response_plan(
+        plan, t_s, here, site, speed_mps=2.0, smooth_limits=mission.smooth_limits, limits=mission.limits, **given
+    )
+
+
 def test_the_divert_starts_where_the_vehicle_is_and_lands_at_the_site(tmp_path):
     mission = load_mission(_mission(tmp_path, events=SCRIPTED))
     plan = mission.plan((0.0, 0.0, 0.0))
     t_s, here = 3.0, (4.0, -1.0, -2.0)  # in the dash, a metre low and off the line
-    new = response_plan(
-        plan,
-        t_s,
-        here,
-        (20.0, 5.0),
-        altitude_m=4.0,
-        speed_mps=2.0,
-        hover_s=3.0,
-        descent_mps=0.7,
-        smooth_limits=mission.smooth_limits,
-        limits=mission.limits,
-    )
+    new = _respond(mission, plan, t_s, here, (20.0, 5.0), altitude_m=4.0, hover_s=3.0, descent_mps=0.7)
     assert [phase.type for phase in new.phases] == ["takeoff", "dash", "divert", "hover", "land"]
     assert new.phases[1].t_end_s == t_s and new.phases[2].t_start_s == t_s
     assert new.reference(2.5).position_ned_m == plan.reference(2.5).position_ned_m  # what was flown stays
@@ -117,18 +113,7 @@ def test_landing_where_it_is_holds_then_descends_there(tmp_path):
     mission = load_mission(_mission(tmp_path))
     plan = mission.plan((0.0, 0.0, 0.0))
     here = (8.0, 0.5, -3.1)
-    new = response_plan(
-        plan,
-        4.0,
-        here,
-        None,
-        altitude_m=3.0,
-        speed_mps=2.0,
-        hover_s=2.0,
-        descent_mps=0.5,
-        smooth_limits=mission.smooth_limits,
-        limits=mission.limits,
-    )
+    new = _respond(mission, plan, 4.0, here, None, altitude_m=3.0, hover_s=2.0, descent_mps=0.5)
     assert [phase.type for phase in new.phases] == ["takeoff", "dash", "hover", "land"]
     assert new.reference(5.9).position_ned_m == here
     assert new.landing_site_ned_m == (8.0, 0.5, 0.0) and new.duration_s == pytest.approx(6.0 + 3.1 / 0.5)

@@ -65,6 +65,12 @@ class ControlStep:
         if setpoint.thrust is not None:
             self._last_thrust = setpoint.thrust  # where the spool-down after ground contact starts
 
+    def send_hold(self, time_boot_ms: int, estimate: Estimate, yaw_rad: float) -> None:
+        """Once PX4 has taken over: hold where the vehicle is (a position setpoint, whatever the
+        controller sends: PX4 flies none outside OFFBOARD, and this is the one that could do no
+        harm if it ever did)."""
+        self._setpoints.send_position(time_boot_ms, estimate.position_ned_m, None, yaw_rad)
+
     def send_idle(
         self, time_boot_ms: int, t_s: float, estimate: Estimate, reference: Reference, landing: LandingMonitor
     ) -> None:

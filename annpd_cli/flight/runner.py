@@ -11,13 +11,19 @@ runs the sample through parts with one job each:
    AUTO.LAND fallback, the geofence, the overrun: ``flight/landing.py``);
 3. the control step (``flight/control_step.py``): the controller's setpoint, or an idle one,
    stamped with the sample's ``time_boot_ms`` (which the built-in vehicle's lockstep waits for);
-4. the log row (``flightlog.columns.flight_row``) and the view's snapshot (``flight/snapshot.py``).
+4. during the mission: the failure monitor (``flight/detection/``) on what the vehicle says and
+   on the setpoint just sent, and the mission's response to what it finds (``flight/response.py``);
+5. the log row (``flightlog.columns.flight_row``) and the view's snapshot (``flight/snapshot.py``).
 
 Everything the runner tells the vehicle goes out just before the setpoint of a sample chosen by the
 samples alone, never by the wall clock: that is what makes a lockstep flight repeatable to the bit.
 The plan is the runner's (``plan``, made at t = 0 from where the vehicle stands): a response to a
-failure that changes the flight replaces it, and gives it to the landing monitor and the event
-scheduler. The runner never blocks and says nothing itself; the flight task
+failure that changes the flight replaces it, gives it to the landing monitor and the event
+scheduler, and records it in meta.json (``response``). Once PX4 has taken the vehicle over
+(``hand_over``: a failsafe, or anyone else's mode change) the controller no longer flies: each
+sample is answered with a setpoint to hold where the vehicle is (PX4 flies none outside OFFBOARD;
+the built-in vehicle's lockstep needs one per sample), and the log runs on to the first row after
+the vehicle disarmed. The runner never blocks and says nothing itself; the flight task
 (:mod:`annpd_cli.flight.session`) waits on its flags and reports what the checklist found.
 """
 
@@ -39,9 +45,11 @@ from ..mission.model import Land
 from ..state import Estimate, Reference
 from .checklist import Checklist
 from .control_step import ControlStep
+from .detection import FailureMonitor
 from .events import EventScheduler
 from .landing import FALLBACK_MODE, LandingMonitor
 from .limits import VehicleLimits
+from .response import FailureResponder, Response
 from .settings import FlightSettings
 from .snapshot import FlightSnapshot, position_error_m
 from .status_reader import DEFAULT_MOTORS, StatusReader
@@ -74,8 +82,9 @@ class MissionRunner:
         view: optional callable ``view(snapshot)`` for the live display.
 
     Parts: ``checklist``, ``events``, ``status`` (the status reader), ``landing`` (the landing
-    monitor), ``control`` (the control step); ``fallback`` is the AUTO.LAND mode change once the
-    landing monitor called for it.
+    monitor), ``control`` (the control step), ``monitor`` (the failure monitor) and ``responder``
+    (the mission's response; ``responses`` what it did); ``fallback`` is the AUTO.LAND mode change
+    once the landing monitor called for it; ``taken_over`` the mode PX4 took the vehicle over in.
     """
 
     def __init__(
@@ -97,7 +106,14 @@ class MissionRunner:
         self.failed_motors: set[int] = set()
         self.checklist = Checklist(link, mission, settings, controller_factory)
         self.events = EventScheduler(link.commands, self.failed_motors)
-        self.status = StatusReader(link.status, self.failed_motors)
+        self.status = StatusReader(link.status)
+        self.monitor = FailureMonitor(link.status, link.messages)
+        self.responder = FailureResponder(mission)
+        self.responses: list[Response] = []
+        #: What the monitor found and the mission did about it, one line each, in order (the flight task says them).
+        self.failure_lines: list[str] = []
+        self.taken_over: str | None = None
+        self._takeover_logged = False
         land = mission.phases[-1]
         assert isinstance(land, Land)  # the loader insists on it
         self.landing = LandingMonitor(
@@ -110,6 +126,10 @@ class MissionRunner:
     def go(self) -> None:
         """Let the checklist go on past the vehicle's parameters (at once unless ``wait_for_go``)."""
         self.checklist.go()
+
+    def hand_over(self, mode: str) -> None:
+        """PX4 has taken the vehicle over (it flies ``mode``): the controller stops from the next sample."""
+        self.taken_over = mode
 
     def on_the_ground(self) -> bool:
         """In the land phase with the vehicle down, as the vehicle says now (``LandingMonitor.on_the_ground``)."""
@@ -133,6 +153,11 @@ class MissionRunner:
         if self.fallback is not None:
             self.fallback.poll(estimate.t_s)
         setpoint = self._control(msg.time_boot_ms, t_s, reference, estimate, tokens)
+        if self.state.started and not self.landing.touched_down:
+            self._watch_failures(t_s, estimate, setpoint, tokens)
+        if self.taken_over is not None and not self._takeover_logged:
+            self._takeover_logged = True
+            tokens.append(f"px4_takeover:{self.taken_over}")
         if self.log is not None:
             self.log.write_row(self._row(msg.time_boot_ms, t_s, reference, estimate, setpoint, tokens))
         if self.view is not None:
@@ -144,6 +169,9 @@ class MissionRunner:
         if not self.state.started:
             if self.checklist.before_mission(estimate.t_s):
                 self._begin(estimate)
+        elif self.taken_over is not None:
+            if not self.link.status.armed:
+                self.state.finished = True  # PX4 landed it and disarmed: this row shows it
         elif self.landing.touched_down and self.checklist.after_mission(estimate.t_s):
             self.state.finished = True
 
@@ -154,7 +182,7 @@ class MissionRunner:
         plan = self.mission.plan(estimate.position_ned_m)
         self.plan = plan
         self.events.schedule(plan.events)
-        self.status.motor_count = checklist.vehicle.motors or DEFAULT_MOTORS
+        self.monitor.begin(checklist.vehicle.motors or DEFAULT_MOTORS, estimate.position_ned_m[2])
         self.landing.begin(plan, estimate.position_ned_m[2])
         self.control.start(checklist.controller)
         self._t0_s = estimate.t_s
@@ -169,9 +197,8 @@ class MissionRunner:
         reference = plan.reference(t_s)
         self.state.phase = plan.phase_at(t_s)
         landing.watch_ground(t_s, reference, estimate, tokens)
-        self.status.read_texts(tokens)
         landing.watch_vehicle(t_s, estimate, self.status.on_ground, self.link.status.armed, tokens)
-        if landing.landing_fallback and self.fallback is None:
+        if landing.landing_fallback and self.fallback is None and self.taken_over is None:
             # No touchdown in time: AUTO.LAND right before this sample's setpoint, confirmed by the
             # heartbeat on vehicle time.
             self.fallback = ModeChange(self.link, FALLBACK_MODE, estimate.t_s, before_next_setpoint=True)
@@ -183,6 +210,9 @@ class MissionRunner:
         """This sample's setpoint, sent: the controller's while it flies (PID_FCU's climb-rate
         descent at the end), else an idle one (None returned then)."""
         control, landing = self.control, self.landing
+        if self.taken_over is not None:
+            control.send_hold(time_boot_ms, estimate, reference.yaw_rad)
+            return None
         if not landing.controller_flies(self.link.status.mode, control.setpoint_kind):
             control.send_idle(time_boot_ms, t_s, estimate, reference, landing)
             return None
@@ -192,6 +222,52 @@ class MissionRunner:
             setpoint = replace(setpoint, position_ned_m=position, velocity_ned_mps=velocity)
         control.send(time_boot_ms, setpoint, estimate)
         return setpoint
+
+    # ---------------------------------------------------------------- failures
+    def _watch_failures(self, t_s: float, estimate: Estimate, setpoint: Setpoint | None, tokens: list[str]) -> None:
+        """The failure monitor on this sample (the setpoint just sent), and the response to what it found."""
+        flying = setpoint is not None and not self.landing.ground_contact and self.taken_over is None
+        attitude = setpoint is not None and setpoint.kind == "attitude"
+        found = self.monitor.update(
+            t_s,
+            estimate,
+            setpoint.thrust if attitude and setpoint is not None else None,
+            setpoint.hover_thrust if attitude and setpoint is not None else None,
+            flying,
+            tokens,
+        )
+        for detection in found:
+            assert self.plan is not None  # the mission has begun
+            self.failure_lines.append(detection.describe())
+            response = self.responder.respond(detection, self.plan, estimate.position_ned_m)
+            if response is None:
+                continue
+            self.responses.append(response)
+            self.failure_lines.append(response.describe())
+            tokens.append(f"failure_response:{response.action}")
+            if response.plan is not None:
+                self._replan(response, response.plan)
+
+    def _replan(self, response: Response, plan: Plan) -> None:
+        """Fly ``plan`` from now on: the landing monitor and the event scheduler follow it, and
+        meta.json's ``phases``, ``landing_target_ne_m`` and ``duration_s`` become its (the summary
+        measures the flight against the plan it flew), the mission's kept in ``response``."""
+        self.plan = plan
+        self.landing.begin(plan, self.landing.ground_z_m)
+        self.events.schedule(plan.events)
+        if self.log is not None:  # the plan flown; the mission's beside it
+            meta, site = self.log.meta, plan.landing_site_ned_m
+            flown = {
+                "phases": [{"type": p.type, "t_start_s": p.t_start_s, "t_end_s": p.t_end_s} for p in plan.phases],
+                "landing_target_ne_m": [site[0], site[1]],
+                "duration_s": plan.duration_s,
+            }
+            mission = {f"mission_{key}": meta.get(key) for key in flown}
+            meta.update(flown)
+            self.log.add_meta(
+                "response",
+                {"action": response.action, "t_s": response.detection.t_s, "by": response.detection.by, **mission},
+            )
 
     # ---------------------------------------------------------------- what is recorded
     def _phase_type(self) -> str:
@@ -241,4 +317,5 @@ class MissionRunner:
             events=tuple(tokens),
             u_ann=setpoint.u_ann if setpoint is not None else None,
             alpha=setpoint.alpha if setpoint is not None else None,
+            failure=self.failure_lines[-1] if self.failure_lines else None,
         )

@@ -28,6 +28,7 @@ from .landing import FALLBACK_MODE
 from .limits import VehicleLimits, attitude_limits, difference_text, hover_thrust_within
 from .runner import MissionRunner
 from .settings import FlightSettings
+from .takeover import takeover_reason
 
 if TYPE_CHECKING:
     from .options import Confirm, FlyOptions, Say
@@ -73,6 +74,7 @@ def fly_mission(
         _fly_mission(link, runner, options, builtin, url, say, warn, confirm)
     finally:
         link.sample_handler = None
+        log.add_meta("detectors", runner.monitor.report())
         if not builtin:  # however the flight ended, while the log still records the link
             _restore_params(link, runner, say, warn)
 
@@ -185,9 +187,13 @@ def _restore_params(link: Link, runner: MissionRunner, say: Say, warn: Say) -> N
 def _fly_to_touchdown(link: Link, runner: MissionRunner, say: Say) -> None:
     state, landing, settings = runner.state, runner.landing, runner.settings
     fallback_said = False
+    lines_said = 0
     while not landing.touched_down:
         link.pump(0.05)
         link.check_heartbeat()
+        for line in runner.failure_lines[lines_said:]:
+            say(line)
+        lines_said = len(runner.failure_lines)
         if not link.status.armed and state.started and not runner.on_the_ground():
             raise FlightAborted(f"the vehicle disarmed in flight at t = {state.t_s:.1f} s (mode {link.status.mode})")
         fallback = runner.fallback
@@ -204,7 +210,7 @@ def _fly_to_touchdown(link: Link, runner: MissionRunner, say: Say) -> None:
             )
         allowed_modes = ("OFFBOARD", FALLBACK_MODE) if fallback is not None else ("OFFBOARD",)
         if link.status.mode not in allowed_modes:
-            raise FlightAborted(f"the vehicle left OFFBOARD for {link.status.mode} at t = {state.t_s:.1f} s")
+            _follow_takeover(link, runner, say)
         if landing.geofence_breached:
             raise FlightAborted(f"geofence left at t = {state.t_s:.1f} s: {_land_or_hold(link, runner)}")
         if landing.overran:
@@ -212,6 +218,31 @@ def _fly_to_touchdown(link: Link, runner: MissionRunner, say: Say) -> None:
                 f"no touchdown {settings.fallback_after_s + settings.overrun_s:g} s after the plan ended, "
                 f"{settings.overrun_s:g} s after {FALLBACK_MODE}"
             )
+
+
+def _follow_takeover(link: Link, runner: MissionRunner, say: Say) -> None:
+    """PX4 (or someone else) took the vehicle out of OFFBOARD: say who and why, stop the controller,
+    log until the vehicle disarms (at most ``overrun_s`` mission seconds), then end the flight."""
+    status, state, monitor = link.status, runner.state, runner.monitor
+    mode, t_s = status.mode, state.t_s
+    why = takeover_reason(
+        status.status_texts[monitor.texts_at_begin :],
+        status.events[monitor.events_at_begin :],
+        status.system_status,
+        monitor.detections,
+    )
+    runner.hand_over(mode)
+    say(f"PX4 took over at t = {t_s:.1f} s in {mode} ({why}): annpd stopped commanding, logging until it disarms")
+    overrun_s = runner.settings.overrun_s
+    while not state.finished and state.t_s <= t_s + overrun_s:
+        link.pump(0.05)
+        link.check_heartbeat()
+    outcome = (
+        f"it disarmed at t = {state.t_s:.1f} s"
+        if state.finished
+        else f"{overrun_s:g} s later it is still armed in {status.mode}, in PX4's hands"
+    )
+    raise FlightAborted(f"PX4 took over at t = {t_s:.1f} s in {mode} ({why}); {outcome}")
 
 
 def _land_or_hold(link: Link, runner: MissionRunner) -> str:

@@ -20,7 +20,8 @@ class FlightSnapshot:
     1-based, of ``phase_count``, ``phase_type`` its type; ``duration_s`` the plan's (0 before the
     mission); ``error_m`` the distance between reference and estimate; ``mode`` and ``armed`` what
     the vehicle's heartbeat says; ``failed_motors`` the motors off, sorted; ``events`` this step's
-    event tokens; ``u_ann`` and ``alpha`` the controller's (None when it has none or is not flying).
+    event tokens; ``u_ann`` and ``alpha`` the controller's (None when it has none or is not flying);
+    ``failure`` the latest of what the failure monitor found and what the mission did about it.
     """
 
     started: bool
@@ -36,6 +37,7 @@ class FlightSnapshot:
     events: tuple[str, ...]
     u_ann: Vector3 | None = None
     alpha: Vector3 | None = None
+    failure: str | None = None
 
 
 def position_error_m(reference: Reference, estimate: Estimate) -> float:

@@ -30,7 +30,8 @@ def _fmt3(values: Vector3 | None, fmt: str = "{:+7.2f}") -> str:
 
 
 class LiveView:
-    """A rich panel: phase, a progress bar over mission time, error, u_ANN and α per axis, failures."""
+    """A rich panel: phase, a progress bar over mission time, error, u_ANN and α per axis, the
+    motors annpd stopped, the latest failure detected and the response to it."""
 
     def __init__(self, console: Console, title: str) -> None:
         self.console = console
@@ -69,6 +70,8 @@ class LiveView:
             table.add_row("alpha x y z", _fmt3(s.alpha, "{:7.3f}"))
         table.add_row("mode", f"{s.mode} {'armed' if s.armed else 'disarmed'}")
         table.add_row("failed motors", ", ".join(str(m) for m in s.failed_motors) or "none")
+        if s.failure is not None:
+            table.add_row("failure", s.failure)
         self.live.update(table, refresh=False)
 
 

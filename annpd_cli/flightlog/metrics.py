@@ -24,8 +24,9 @@ TOUCHDOWN_EVENT = "touchdown"
 # ``landing_fallback:<mode>``: no touchdown in time, the flight loop commanded <mode> (AUTO.LAND).
 LANDING_FALLBACK_EVENT = "landing_fallback"
 # A mission in which one of these happened did not complete as planned (``geofence``: the flight
-# runner's token for leaving the mission's geofence; docs/contracts.md §5 lists every token).
-ABORT_EVENTS = ("geofence",)
+# runner's token for leaving the mission's geofence; ``px4_takeover``: PX4 took the vehicle out of
+# OFFBOARD, a failsafe; docs/contracts.md §5 lists every token).
+ABORT_EVENTS = ("geofence", "px4_takeover")
 
 
 @dataclass(frozen=True, slots=True)

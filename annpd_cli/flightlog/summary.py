@@ -18,8 +18,10 @@ Verdicts:
   or touchdown in a phase that is not ``land`` (the vehicle settled on the ground before its
   planned descent). ``crash_reason`` says which, else None. A slower ground contact from
   which the vehicle climbs back is reported in ``ground_contact`` but is not a crash.
-- ``completed``: landed, touchdown in the mission's last phase, a disarmed row at or after
-  touchdown, no ``geofence`` event (``metrics.ABORT_EVENTS``), and not crashed.
+- ``completed``: landed, touchdown in the plan's last phase (meta.json's ``phases``: the plan
+  flown, a failure's response included), a disarmed row at or after touchdown, no ``geofence`` or
+  ``px4_takeover`` event (``metrics.ABORT_EVENTS``), and not crashed. A touchdown where PX4's
+  failsafe landed the vehicle, outside a land phase, is no crash.
 
 Metrics, over the mission window (t = 0 to touchdown; see ``annpd_cli.flightlog.metrics``):
 ``tracking`` (``tracking_metrics``), ``max_speed_mps`` (horizontal speed of the estimate),
@@ -27,9 +29,11 @@ Metrics, over the mission window (t = 0 to touchdown; see ``annpd_cli.flightlog.
 (touchdown position vs meta's ``landing_target_ne_m``, horizontal distance; ``fallback``: the
 mode the flight loop fell back to when touchdown did not come in time, e.g. ``"AUTO.LAND"``,
 from its ``landing_fallback:<mode>`` event, else None: such a flight still completes),
-``failure`` (the first ``motor_failure`` event: ``altitude_drop_m`` per ``metrics.altitude_drop_m``,
-``mean_error_after_m`` = mean Euclidean error from the failure to its restore or touchdown;
-None when nothing failed), ``phases`` (the time span and mean Euclidean error of each phase
+``failure`` (the first ``motor_failure`` event, a failure annpd commanded: ``altitude_drop_m``
+per ``metrics.altitude_drop_m``, ``mean_error_after_m`` = mean Euclidean error from the failure to
+its restore or touchdown; None when nothing failed), ``detection``, ``response`` and ``takeover``
+(what the failure monitor found, what the mission did, whether PX4 took over:
+``annpd_cli.flightlog.detections``), ``phases`` (the time span and mean Euclidean error of each phase
 as flown; ``t_end_s`` is when the next phase began), ``events`` (every event token with its
 mission time, null before t = 0). Values that cannot be computed (e.g. a log killed before
 t = 0) are null, and so is any that comes out NaN or infinite from the log's numbers (JSON has
@@ -44,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from annpd_cli.flightlog.detections import detection_summary, response_summary, takeover_summary, vehicle_failures
 from annpd_cli.flightlog.meta import load_meta_json
 from annpd_cli.flightlog.metrics import (
     ABORT_EVENTS,
@@ -98,10 +103,12 @@ def build_summary(
     speed_mps = ground_speed_mps(rows)[mission]
     accel_mps2 = acceleration_mps2(vehicle_time_s(rows), rows.vector("est_v", "_mps"), params.accel_window_s)[mission]
     contact = ground_contact_index(rows, mission, params)
-    crash_reason = _crash_reason(rows, mission, touchdown, contact, params)
     all_events = events(rows)
+    takeover = takeover_summary(rows, all_events)
+    crash_reason = _crash_reason(rows, mission, touchdown, contact, params, takeover is not None)
     n_phases = len(meta["phases"])
     completed = _completed(rows, touchdown, crash_reason, n_phases, all_events)
+    scripted = _failure(rows, failure, mission, err_m, params)
     summary = {
         "mission": meta["mission"],
         "controller": meta["controller"],
@@ -117,7 +124,10 @@ def build_summary(
         "max_speed_mps": _max_or_none(speed_mps),
         "max_accel_mps2": _max_or_none(accel_mps2),
         "landing": _landing(rows, touchdown, meta["landing_target_ne_m"], all_events),
-        "failure": _failure(rows, failure, mission, err_m, params),
+        "failure": scripted,
+        "detection": detection_summary(rows, all_events, scripted, vehicle_failures(log_dir)),
+        "response": response_summary(rows, all_events),
+        "takeover": takeover,
         "phases": _phases(rows, mission_rows, err_m, meta["phases"]),
         "events": [{"t_s": _finite_or_none(rows["t_s"][index]), "event": token} for index, token in all_events],
         "rows": rows.n_rows,
@@ -142,9 +152,15 @@ def _completed(
 
 
 def _crash_reason(
-    rows: FlightRows, mission: np.ndarray, touchdown: int | None, contact: int | None, params: MetricsParams
+    rows: FlightRows,
+    mission: np.ndarray,
+    touchdown: int | None,
+    contact: int | None,
+    params: MetricsParams,
+    taken_over: bool,
 ) -> str | None:
-    """Why the flight counts as crashed (see ``build_summary``), or None."""
+    """Why the flight counts as crashed (see ``build_summary``), or None; ``taken_over``: PX4 flew
+    the end of the flight (its failsafe lands where it chooses)."""
     limit = f"(limit {params.crash_descent_mps} m/s)"
     if contact is not None:
         phase = f"phase {int(rows['phase'][contact])} ({rows['phase_type'][contact]})"
@@ -152,12 +168,12 @@ def _crash_reason(
         descent_mps = descent_before_mps(rows, contact, params.crash_window_s)
         if descent_mps is not None and descent_mps > params.crash_descent_mps:
             return f"hit the ground {where}, descending at {descent_mps:.2f} m/s {limit}"
-        if not climbs_back_after(rows, contact, mission, params):
+        if not taken_over and not climbs_back_after(rows, contact, mission, params):
             return f"came down {where} and did not climb back"
     if touchdown is None:
         return None
     phase_type = str(rows["phase_type"][touchdown])
-    if phase_type != "land":
+    if phase_type != "land" and not taken_over:
         return f"touchdown in phase {int(rows['phase'][touchdown])} ({phase_type or 'none'}), not in a land phase"
     descent_mps = descent_before_mps(rows, touchdown, params.crash_window_s)
     if descent_mps is not None and descent_mps > params.crash_descent_mps:

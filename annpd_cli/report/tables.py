@@ -35,6 +35,12 @@ _ROWS: list[tuple[str, Callable[[dict[str, Any]], object]]] = [
     ("motor failure at (s)", lambda s: s["failure"] and s["failure"]["t_s"]),
     ("altitude drop after failure (m)", lambda s: s["failure"] and s["failure"]["altitude_drop_m"]),
     ("mean error after failure (m)", lambda s: s["failure"] and s["failure"]["mean_error_after_m"]),
+    # summary.json's detection: what the failure monitor found (not what annpd commanded, above)
+    ("failure detected at (s)", lambda s: s.get("detection") and s["detection"]["t_s"]),
+    ("detected by", lambda s: s.get("detection") and s["detection"]["by"]),
+    ("detection latency (s)", lambda s: s.get("detection") and s["detection"]["latency_s"]),
+    ("response", lambda s: s.get("response") and s["response"]["action"]),
+    ("PX4 took over in", lambda s: s.get("takeover") and s["takeover"]["mode"]),
 ]
 
 
