@@ -14,6 +14,8 @@ import os
 import shutil
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -57,3 +59,31 @@ def annpd_background(*args: str, netns: bool = True, **kwargs) -> subprocess.Pop
         stdin=subprocess.DEVNULL,
         **kwargs,
     )
+
+
+def child_processes(pid: int) -> dict[int, list[str]]:
+    """The command lines, by process id, of the processes that process ``pid`` started and that
+    still run (Linux's /proc; one that has exited has no command line and is left out)."""
+    children = {}
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            child_ids = (task / "children").read_text().split()
+        except OSError:  # the thread or the process has ended
+            continue
+        for child in map(int, child_ids):
+            try:
+                command = Path(f"/proc/{child}/cmdline").read_bytes().decode().split("\0")[:-1]
+            except OSError:  # it has ended and been reaped
+                continue
+            if command:
+                children[child] = command
+    return children
+
+
+def wait_for(condition: Callable[[], bool], timeout_s: float, what: str) -> None:
+    """Poll ``condition()`` (every 2 ms: an event such as a file or a process appearing is then
+    acted on at once) until it holds; AssertionError naming ``what`` after ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.002)

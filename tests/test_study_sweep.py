@@ -1,6 +1,6 @@
 """``annpd sweep`` with the local process pool: small studies of real flights on the built-in
-vehicle, results.csv and summary.json against each flight's own summary.json, resume, Ctrl-C,
-and ``annpd report`` redrawing a study folder."""
+vehicle, results.csv and summary.json against each flight's own summary.json, resume, Ctrl-C at
+chosen instants, and ``annpd report`` redrawing a study folder."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ import hashlib
 import json
 import signal
 import statistics
-import time
+import subprocess
 from pathlib import Path
 
 import pytest
-from support_cli import REPO, annpd, annpd_background
+from support_cli import REPO, annpd, annpd_background, child_processes, wait_for
 
 HOVER = REPO / "missions" / "hover.toml"
 
@@ -98,31 +98,68 @@ def test_a_two_key_sweep_writes_its_table_summary_and_figures_and_resumes(tmp_pa
     assert sorted(p.name for p in (out / "figures").iterdir()) == figures
 
 
-def test_ctrl_c_keeps_every_flight_that_ended_and_a_rerun_flies_only_the_rest(tmp_path):
-    study = tmp_path / "seeds.toml"
-    study.write_text(f'name = "seeds"\nmission = "{HOVER}"\ncontrollers = ["pid"]\nseeds = "1-6"\n')
-    out = tmp_path / "out"
-    table = out / "results.csv"
+class _Flights:
+    """The ``annpd fly`` children of a running sweep, in the order they appeared, as last polled."""
+
+    def __init__(self, sweep: subprocess.Popen) -> None:
+        self.sweep = sweep
+        self.seen: list[int] = []
+        self.running: list[int] = []
+
+    def poll(self) -> _Flights:
+        self.running = [pid for pid, command in child_processes(self.sweep.pid).items() if "fly" in command]
+        self.seen += [pid for pid in self.running if pid not in self.seen]
+        return self
+
+
+# Instants for Ctrl-C, each seen as it happens, one per run of the sweep: the second flight
+# starting, which the sweep does as it writes the row of the first; the first flight ended (its
+# process gone), not necessarily in the table yet; the first flight starting.
+INSTANTS = {
+    "a row being written": lambda flights: len(flights.poll().seen) >= 2,
+    "between flights": lambda flights: bool(flights.poll().seen) and flights.seen[0] not in flights.running,
+    "a flight starting": lambda flights: len(flights.poll().seen) >= 1,
+}
+
+
+def _sweep_interrupted(study: Path, out: Path, instant: str) -> str:
+    """``annpd sweep --jobs 1`` sent SIGINT at ``instant``; returns its stderr once it exited 130."""
     sweep = annpd_background("sweep", study, "--out", out, "--jobs", "1", "--json")
-    deadline = time.monotonic() + 240
-    while time.monotonic() < deadline and (not table.is_file() or len(_rows(table)) < 1):
-        assert sweep.poll() is None, sweep.communicate()
-        time.sleep(0.2)
+    flights = _Flights(sweep)
+    wait_for(lambda: sweep.poll() is not None or INSTANTS[instant](flights), 240, instant)
+    assert sweep.poll() is None, sweep.communicate()
     sweep.send_signal(signal.SIGINT)
     _, stderr = sweep.communicate(timeout=60)
-    assert sweep.returncode == 130, stderr
-    kept = _rows(table)
-    assert 1 <= len(kept) < 6
-    assert stderr.strip().splitlines()[-1] == (
-        f"annpd: interrupted: {len(kept)} of 6 flights are in {table}; run it again to resume"
-    )
-    for row in kept:  # whole flights only
-        assert json.loads((Path(row["log_dir"]) / "summary.json").read_text())["completed"]
+    assert sweep.returncode == 130, (instant, stderr)
+    return stderr
+
+
+def test_ctrl_c_keeps_every_flight_that_ended_and_a_rerun_flies_only_the_rest(tmp_path):
+    study = tmp_path / "seeds.toml"
+    study.write_text(f'name = "seeds"\nmission = "{HOVER}"\ncontrollers = ["pid"]\nseeds = "1-4"\n')
+    out = tmp_path / "out"
+    table = out / "results.csv"
+    for instant in INSTANTS:
+        stderr = _sweep_interrupted(study, out, instant)
+        kept = _rows(table) if table.is_file() else []
+        assert stderr.strip().splitlines()[-1] == (
+            f"annpd: interrupted: {len(kept)} of 4 flights are in {table}; run it again to resume"
+        ), instant
+        # Whole flights only, and every flight that ended (its own summary says completed) is in.
+        for row in kept:
+            assert json.loads((Path(row["log_dir"]) / "summary.json").read_text())["completed"]
+        ended = {
+            int(path.parent.parent.name.removeprefix("pid-s"))
+            for path in out.glob("runs/*/pid-s*/*/summary.json")
+            if json.loads(path.read_text())["completed"]
+        }
+        assert sorted(int(row["seed"]) for row in kept) == sorted(ended), instant
+    assert len(kept) < 4
     rerun = annpd("sweep", study, "--out", out, "--jobs", "2", "--json", timeout_s=300)
     assert rerun.returncode == 0, rerun.stderr[-2000:]
-    assert _last_json(rerun.stdout) == {"runs": 6, "completed": 6, "skipped": len(kept), "failed": 0, "out": str(out)}
+    assert _last_json(rerun.stdout) == {"runs": 4, "completed": 4, "skipped": len(kept), "failed": 0, "out": str(out)}
     rows = _rows(table)
-    assert rows[: len(kept)] == kept and sorted(int(r["seed"]) for r in rows) == [1, 2, 3, 4, 5, 6]
+    assert rows[: len(kept)] == kept and sorted(int(r["seed"]) for r in rows) == [1, 2, 3, 4]
 
 
 def test_a_flight_that_cannot_start_is_reported_and_left_for_the_next_run(tmp_path):

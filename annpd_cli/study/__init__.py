@@ -8,6 +8,7 @@
   (child processes here) and ``ray_engine.RayEngine`` (one Ray task per flight); each flight is
   one ``annpd fly --speed max`` with its own vehicle (``annpd_cli.flight.job``), as ``compare``'s.
 - ``results``: results.csv (appended as flights end, the key for resuming) and summary.json.
+- ``ctrl_c``: Ctrl-C as a flag a study's loop reads between flights, so that none that ended is lost.
 - ``sweep``: ``annpd sweep``; ``figures``: its box plots and heat map; ``annpd report`` redraws.
 - ``space`` and ``tune``: ``annpd tune``, Optuna over a controller's gains on the same engines.
 """

@@ -131,9 +131,11 @@ class Engine(ABC):
     """Runs flights somewhere, ``slots`` at a time; flights are queued in the order submitted.
 
     Use as a context manager (``close`` on the way out). ``submit`` queues a flight; ``wait``
-    blocks until at least one flight is done and returns every flight done since the last call
-    (empty only when nothing is pending); ``cancel`` drops the queued flights, stops those in
-    progress and returns once they have ended (their results are dropped too).
+    blocks until at least one flight is done, or ``timeout_s`` has passed, and returns every
+    flight done since the last call (empty when nothing is pending or none ended in time);
+    ``cancel`` drops the queued flights, stops those in progress and returns once they have
+    ended, with every flight that came back: those stopped have no summary, and one that ended
+    before it could be stopped, or before ``wait`` returned it, has its own.
     """
 
     slots: int
@@ -145,7 +147,7 @@ class Engine(ABC):
     def submit(self, flight: StudyFlight) -> None: ...
 
     @abstractmethod
-    def wait(self) -> list[FlownFlight]: ...
+    def wait(self, timeout_s: float | None = None) -> list[FlownFlight]: ...
 
     @property
     @abstractmethod
@@ -153,7 +155,7 @@ class Engine(ABC):
         """Flights submitted and not yet returned by ``wait``."""
 
     @abstractmethod
-    def cancel(self) -> None: ...
+    def cancel(self) -> list[FlownFlight]: ...
 
     @abstractmethod
     def close(self) -> None:
@@ -193,20 +195,24 @@ class LocalEngine(Engine):
     def pending(self) -> int:
         return len(self._queue) + len(self._running)
 
-    def wait(self) -> list[FlownFlight]:
+    def wait(self, timeout_s: float | None = None) -> list[FlownFlight]:
         if not self._running:
             return []
-        done, _ = concurrent.futures.wait(self._running, return_when=concurrent.futures.FIRST_COMPLETED)
+        done, _ = concurrent.futures.wait(
+            self._running, timeout=timeout_s, return_when=concurrent.futures.FIRST_COMPLETED
+        )
         self._running -= done
         self._fill()
         return [future.result() for future in done]
 
-    def cancel(self) -> None:
+    def cancel(self) -> list[FlownFlight]:
         self._queue.clear()
         self._cancel.set()
         concurrent.futures.wait(self._running)
+        flown = [future.result() for future in self._running]
         self._running.clear()
         self._cancel = threading.Event()
+        return flown
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)

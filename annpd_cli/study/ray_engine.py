@@ -101,11 +101,13 @@ class RayEngine(Engine):
     def pending(self) -> int:
         return len(self._queue) + len(self._running)
 
-    def wait(self) -> list[FlownFlight]:
+    def wait(self, timeout_s: float | None = None) -> list[FlownFlight]:
         if not self._running:
             return []
         ray = self._ray
-        ready, _ = ray.wait(list(self._running), num_returns=1)
+        ready, _ = ray.wait(list(self._running), num_returns=1, timeout=timeout_s)
+        if not ready:
+            return []
         others = [ref for ref in self._running if ref not in ready]
         if others:
             more, _ = ray.wait(others, num_returns=len(others), timeout=0)
@@ -121,15 +123,17 @@ class RayEngine(Engine):
         self._fill()
         return results
 
-    def cancel(self) -> None:
+    def cancel(self) -> list[FlownFlight]:
         self._queue.clear()
         ray = self._ray
         for ref in self._running:
             ray.cancel(ref)  # KeyboardInterrupt in the task: run_flight_job stops its child
+        flown = []
         for ref in self._running:
-            with contextlib.suppress(ray.exceptions.RayError):
-                ray.get(ref)
+            with contextlib.suppress(ray.exceptions.RayError):  # stopped: no result
+                flown.append(ray.get(ref))
         self._running.clear()
+        return flown
 
     def close(self) -> None:
         if self._ray.is_initialized():

@@ -4,8 +4,8 @@ Flights already in ``results.csv`` (same grid values, controller, seed and diges
 each one that ends with a summary is appended to the table at once; one that ends without
 (it never flew, its worker was lost) is reported and left for the next run. Then ``summary.json``
 (per grid cell and controller, ``results.aggregate``) and the figures are written from the
-table's rows of this study. Ctrl-C cancels the flights in progress (``Engine.cancel``) and keeps
-the table: a rerun resumes.
+table's rows of this study. Ctrl-C (read between flights, ``ctrl_c``) cancels the flights in
+progress (``Engine.cancel``) and keeps every flight that ended, so a rerun flies only the rest.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from typing import Any
 from rich.table import Table
 
 from annpd_cli.report.flights import CONTROLLER_NAMES
+from annpd_cli.study.ctrl_c import POLL_S, CtrlC
 from annpd_cli.study.engine import Engine, FlownFlight, StudyFlight
 from annpd_cli.study.figures import write_study_figures
 from annpd_cli.study.results import (
@@ -119,23 +120,29 @@ def run_sweep(
     out_dir.mkdir(parents=True, exist_ok=True)
     by_tag = {planned.flight.tag: planned for planned in todo}
     failed: list[dict[str, Any]] = []
-    try:
+
+    def keep(flown: FlownFlight) -> None:
+        planned = by_tag[flown.flight.tag]
+        recorded = flown.summary is not None
+        if recorded:
+            table.add(planned.grid_values, flown, planned.digest)
+        else:
+            failed.append(_failure(study, planned, flown))
+        if on_done is not None:
+            on_done(flown, recorded)
+
+    with CtrlC() as ctrl_c:
         for planned in todo:
             engine.submit(planned.flight)
-        while engine.pending:
-            for flown in engine.wait():
-                planned = by_tag[flown.flight.tag]
-                recorded = flown.summary is not None
-                if recorded:
-                    table.add(planned.grid_values, flown, planned.digest)
-                else:
-                    failed.append(_failure(study, planned, flown))
-                if on_done is not None:
-                    on_done(flown, recorded)
-    except KeyboardInterrupt:
-        engine.cancel()
-        mine = _rows_of(study, table)
-        raise SweepInterrupted(len(mine), study.flights, table.path) from None
+        while engine.pending and not ctrl_c.pressed:
+            for flown in engine.wait(POLL_S):
+                keep(flown)
+        if ctrl_c.pressed:
+            for flown in engine.cancel():
+                if flown.summary is not None:  # it ended before it could be stopped: kept too
+                    keep(flown)
+    if ctrl_c.pressed:  # read again with SIGINT's handler back: one during the last check is not lost
+        raise SweepInterrupted(len(_rows_of(study, table)), study.flights, table.path)
     rows = _rows_of(study, table)
     summary = study_summary(study, rows, failed, out_dir)
     return {
