@@ -10,6 +10,7 @@ import pytest
 from support_vehicle import LockstepClient, drain, mavlink, mavlink_client, say_hello, start_vehicle, wait_message
 
 from sim.clock import Clock, ClockConfig, Pacing
+from sim.vehicle import PHYSICS_DT_S
 
 STEP_S = 0.002
 
@@ -244,24 +245,31 @@ def test_pymavlink_lockstep_flight_is_deterministic():
     assert samples_a == samples_b  # bit-identical LOCAL_POSITION_NED sequences
 
 
+MOVED_MS = 500  # vehicle time the test waits for once the vehicle runs at real time
+
+
 def test_a_client_that_does_not_lockstep_flies_at_real_time():
     with start_vehicle("--seed", "1", speed="max") as vehicle:
         conn = mavlink_client(vehicle.offboard_port)
         try:
+            drain(conn)  # a t = 0 state repeated while booting, before the hello, is not a held sample
+            hello_s = time.monotonic()  # before the hello: the vehicle's 0.5 s wait starts after it
             say_hello(conn, vehicle.offboard_local_port)  # speaks, but never answers a sample
-            hello_s = time.monotonic()
-            held_samples = []  # the t = 0 sample, repeated every 0.1 s
-            while msg := wait_message(conn, "LOCAL_POSITION_NED", 0.45 - (time.monotonic() - hello_s)):
-                held_samples.append(msg.time_boot_ms)
-            time.sleep(1.0)
-            drain(conn)
-            attitude = wait_message(conn, "ATTITUDE", 1.0)
+            samples = []  # the t = 0 sample, at once and repeated while held, up to the first that moved
+            while not samples or samples[-1] == 0:
+                msg = wait_message(conn, "LOCAL_POSITION_NED", 5.0)
+                assert msg is not None, f"no LOCAL_POSITION_NED after {samples}"
+                samples.append(msg.time_boot_ms)
+            attitude = wait_message(conn, "ATTITUDE", 10.0, lambda m: m.time_boot_ms >= MOVED_MS)
             elapsed_s = time.monotonic() - hello_s
         finally:
             conn.close()
+    assert attitude is not None
+    held_samples = samples[:-1]
     assert len(held_samples) >= 2 and set(held_samples) == {0}  # at once, then repeated (every 0.1 s)
-    # Held 0.5 s at t = 0 for the sample, then real time: never ahead of the wall clock (load can
-    # only slow it down), and moving.
+    # Held at t = 0 for 0.5 s of wall time from the hello, then real time: never ahead of the wall
+    # clock (load can only slow it down) by more than the one physics step it may take early. At
+    # --speed max without the fallback, this much vehicle time takes a fraction of it.
     vehicle_s = attitude.time_boot_ms / 1000.0
-    assert 0.0 < vehicle_s <= elapsed_s - 0.5 + 0.05, (vehicle_s, elapsed_s)
+    assert vehicle_s <= elapsed_s - 0.5 + PHYSICS_DT_S, (vehicle_s, elapsed_s)
     assert "lockstep fallbacks 1, re-engagements 0;" in vehicle.stderr_text
