@@ -302,11 +302,9 @@ class GcsWatcher:
         self.armed = False
         self.landed_state: int | None = None
         self.gps_healthy = False  #: SYS_STATUS's GPS health bit
-        #: (wall s, latest vehicle time ms before it, custom_mode, armed) of every HEARTBEAT that
-        #: changed the mode or arming
-        self.mode_changes: list[tuple[float, int, int, bool]] = []
-        #: (wall s, time_boot_ms) of every ATTITUDE: when vehicle time stood still or moved
-        self.attitude_stamps: list[tuple[float, int]] = []
+        #: (latest vehicle time ms before it, custom_mode, armed) of every HEARTBEAT that changed
+        #: the mode or arming
+        self.mode_changes: list[tuple[int, int, bool]] = []
         self.status_texts: list[str] = []
 
     def pump(self, timeout_s: float) -> None:
@@ -314,26 +312,31 @@ class GcsWatcher:
         deadline = time.monotonic() + timeout_s
         while (left_s := deadline - time.monotonic()) > 0:
             msg = self.conn.recv_match(blocking=True, timeout=left_s)
-            if msg is None:
-                continue
-            kind = msg.get_type()
-            if hasattr(msg, "time_boot_ms"):
-                self.time_ms = max(self.time_ms, msg.time_boot_ms)
-            if kind == "ATTITUDE":
-                self.attitude_stamps.append((time.monotonic(), msg.time_boot_ms))
-            elif kind == "GLOBAL_POSITION_INT":
-                self.alt_m = msg.relative_alt / 1000.0
-            elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
-                armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-                if msg.custom_mode != self.custom_mode or armed != self.armed:
-                    self.mode_changes.append((time.monotonic(), self.time_ms, msg.custom_mode, armed))
-                self.custom_mode, self.armed = msg.custom_mode, armed
-            elif kind == "EXTENDED_SYS_STATE":
-                self.landed_state = msg.landed_state
-            elif kind == "SYS_STATUS":
-                self.gps_healthy = bool(msg.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_SENSOR_GPS)
-            elif kind == "STATUSTEXT":
-                self.status_texts.append(msg.text)
+            if msg is not None:
+                self._track(msg)
+
+    def pump_queued(self) -> None:
+        """Read what has arrived, without waiting (all a stopped vehicle sent, say)."""
+        while (msg := self.conn.recv_match(blocking=False)) is not None:
+            self._track(msg)
+
+    def _track(self, msg) -> None:
+        kind = msg.get_type()
+        if hasattr(msg, "time_boot_ms"):
+            self.time_ms = max(self.time_ms, msg.time_boot_ms)
+        if kind == "GLOBAL_POSITION_INT":
+            self.alt_m = msg.relative_alt / 1000.0
+        elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
+            armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            if msg.custom_mode != self.custom_mode or armed != self.armed:
+                self.mode_changes.append((self.time_ms, msg.custom_mode, armed))
+            self.custom_mode, self.armed = msg.custom_mode, armed
+        elif kind == "EXTENDED_SYS_STATE":
+            self.landed_state = msg.landed_state
+        elif kind == "SYS_STATUS":
+            self.gps_healthy = bool(msg.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_SENSOR_GPS)
+        elif kind == "STATUSTEXT":
+            self.status_texts.append(msg.text)
 
     def warm_up(self, vehicle_gcs_port: int) -> None:
         """Wake a lockstep vehicle from BOOT (it then runs at real time) and wait until it reports

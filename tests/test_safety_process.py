@@ -1,5 +1,5 @@
-"""Process faults (issue 6 item 3): ``kill -9`` and Ctrl-C of ``annpd fly`` in flight, and the
-vehicle's ``--exit-with-parent`` when the process that started it dies.
+"""Process faults: ``kill -9`` and Ctrl-C of ``annpd fly`` in flight, and the vehicle's
+``--exit-with-parent`` when the process that started it dies.
 
 Costs about 20 s: three flights to 1-1.5 m, each watched on the vehicle's ground-station link.
 """
@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import signal
 import subprocess
 import sys
-import time
 
 from conftest import free_udp_ports
-from support_cli import annpd, annpd_background
+from support_cli import annpd, annpd_background, wait_for
 from support_vehicle import (
     LISTENING_RE,
     GcsWatcher,
@@ -31,7 +31,6 @@ from annpd_cli.link.px4 import mode_name
 
 OFFBOARD_LOSS_TIMEOUT_S = 1.0  # COM_OF_LOSS_T's default
 GCS_ATTITUDE_RATE_HZ = 100.0  # fine vehicle-time stamps on the watching link
-SAMPLE_PERIOD_MS = 20  # annpd's samples at the short mission's 50 Hz
 
 
 def _fly_until_airborne(tmp_path, vehicle, gcs: GcsWatcher) -> subprocess.Popen:
@@ -70,28 +69,30 @@ def test_kill_9_of_annpd_fly_leaves_the_vehicle_failing_safe_and_the_log_readabl
         gcs = GcsWatcher(vehicle.gcs_port)
         try:
             fly = _fly_until_airborne(tmp_path, vehicle, gcs)
-            fly.kill()
-            fly.wait()
-            killed_s = time.monotonic()
+            # annpd is killed while the vehicle is stopped: everything the vehicle sent before is
+            # then in the watcher's socket, which dates the kill in vehicle time.
+            vehicle.process.send_signal(signal.SIGSTOP)
+            os.waitpid(vehicle.process.pid, os.WUNTRACED)
+            try:
+                fly.kill()
+                fly.wait()
+                gcs.pump_queued()
+                kill_seen_ms = gcs.time_ms
+            finally:
+                vehicle.process.send_signal(signal.SIGCONT)
             gcs.wait(lambda: mode_name(gcs.custom_mode) != "OFFBOARD", 5.0, "the offboard-loss failsafe")
-            gcs.pump(0.2)
         finally:
             gcs.close()
             fly.stdout.close()
             fly.stderr.close()
-    change_wall_s, _, failsafe_mode, armed = gcs.mode_changes[-1]
+    change_ms, failsafe_mode, armed = gcs.mode_changes[-1]
     assert mode_name(failsafe_mode) == "POSCTL" and armed  # COM_OBL_RC_ACT 0: hold position
-    # Vehicle time of the kill: a lockstep vehicle stands still from then on (0.5 s of wall time,
-    # then real time); its last stamp before the standstill is at most one sample after annpd's
-    # last setpoint. The ground-station link's last batch before it leaves with the first repeat,
-    # 0.1 s into the standstill (docs/contracts.md §3), so the gap is 0.4 s of wall time or more.
-    stamps = [stamp for stamp in gcs.attitude_stamps if stamp[0] > killed_s - 0.5]
-    standstill = max(range(1, len(stamps)), key=lambda i: stamps[i][0] - stamps[i - 1][0])
-    assert stamps[standstill][0] - stamps[standstill - 1][0] >= 0.3
-    kill_ms = stamps[standstill - 1][1]
-    change_ms = min(t_ms for wall_s, t_ms in gcs.attitude_stamps if wall_s > change_wall_s)
-    loss_s = (change_ms - kill_ms + SAMPLE_PERIOD_MS) / 1000.0
-    print(f"kill -9 -> failsafe in at most {loss_s:.3f} s of vehicle time")
+    # In vehicle time: annpd's last setpoint came at most one sample before the stop (in lockstep
+    # the vehicle takes each at the sample it answers), and the ground-station link had sent up to
+    # one batch (0.1 s) before it; the failsafe comes COM_OF_LOSS_T after the last setpoint, at the
+    # commander's next 50 Hz check, and its heartbeat follows a 100 Hz ATTITUDE.
+    loss_s = (change_ms - kill_seen_ms) / 1000.0
+    print(f"kill -9 -> failsafe {loss_s:.3f} s of vehicle time after the last stamp seen before it")
     assert OFFBOARD_LOSS_TIMEOUT_S - 0.05 <= loss_s <= OFFBOARD_LOSS_TIMEOUT_S + 0.2
     (log_dir,) = (tmp_path / "logs").iterdir()
     assert len(_rows_complete(log_dir)) > 50
@@ -168,9 +169,7 @@ def test_exit_with_parent_lands_then_exits(tmp_path):
             20.0,
             "the orphaned vehicle to land and disarm",
         )
-        deadline = time.monotonic() + 5.0
-        while "sim: stopped at" not in stderr_path.read_text() and time.monotonic() < deadline:
-            time.sleep(0.05)
+        wait_for(lambda: "sim: stopped at" in stderr_path.read_text(), 20.0, "the vehicle's exit line")
     finally:
         conn.close()
         gcs.close()
@@ -181,5 +180,5 @@ def test_exit_with_parent_lands_then_exits(tmp_path):
     stderr = stderr_path.read_text()
     assert "the process that started the vehicle has gone" in stderr
     assert "sim: stopped at" in stderr, stderr  # main() returned: exit status 0
-    modes = [mode_name(mode) for _, _, mode, _ in gcs.mode_changes]
+    modes = [mode_name(mode) for _, mode, _ in gcs.mode_changes]
     assert "AUTO.LAND" in modes, modes
