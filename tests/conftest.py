@@ -1,10 +1,21 @@
-"""Shared test helpers: free loopback ports, so no test ever depends on 14540 being free."""
+"""Shared test helpers: free loopback ports, so no test ever depends on 14540 being free; SIGINT
+at its default for the programs the tests start."""
 
 from __future__ import annotations
 
+import signal
 import socket
 
 import pytest
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    # A suite started in the background by a shell without job control (or under a tool that
+    # ignores SIGINT) inherits SIGINT ignored, and so would every program it starts: the Ctrl-C
+    # tests' SIGINT would then be ignored, and annpd would fly on and exit 0. With a handler here,
+    # the programs start with SIGINT at its default (exec resets a handled signal).
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def free_udp_ports(count: int) -> list[int]:
