@@ -14,7 +14,6 @@ from __future__ import annotations
 import re
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 from support_cli import ANNPD, REPO
@@ -129,8 +128,9 @@ def test_differences_are_shown_and_set_only_with_set_params_then_restored(tmp_pa
 
 
 def _start_flight(vehicle, mission: Path, log_dir: Path) -> tuple[subprocess.Popen, list[str]]:
-    """annpd fly --set-params in the background, returned once it says it is flying, with the
-    progress lines (stderr) read so far."""
+    """annpd fly --set-params in the background, returned once it says the hover began (the
+    takeoff is over in mission time, which is vehicle time: airborne), with the progress lines
+    (stderr) read so far."""
     process = subprocess.Popen(
         _fly_command(vehicle, mission, log_dir, "--set-params"),
         cwd=REPO,
@@ -142,17 +142,16 @@ def _start_flight(vehicle, mission: Path, log_dir: Path) -> tuple[subprocess.Pop
     said = []
     for line in process.stderr:
         said.append(line)
-        if line.startswith("armed in OFFBOARD"):
+        if "phase 2/3 hover" in line:
             return process, said
     process.wait(10)
-    raise AssertionError(f"annpd fly did not arm: {''.join(said)}")
+    raise AssertionError(f"annpd fly did not reach the hover: {''.join(said)}")
 
 
 def test_ctrl_c_restores_the_parameters(tmp_path):
     mission = _mission(tmp_path, hover_s=20.0)
     with start_vehicle("--seed", "1", speed="1") as vehicle:
         process, _ = _start_flight(vehicle, mission, tmp_path / "logs")
-        time.sleep(3.0)  # climbing
         process.send_signal(signal.SIGINT)
         _, stderr = process.communicate(timeout=60)
         assert process.returncode == EXIT_INTERRUPTED, stderr
@@ -165,7 +164,6 @@ def test_a_link_lost_for_good_names_the_values_to_set_again(tmp_path):
     mission = _mission(tmp_path, hover_s=20.0)
     with start_vehicle("--seed", "1", speed="1") as vehicle:
         process, said = _start_flight(vehicle, mission, tmp_path / "logs")
-        time.sleep(3.0)
         vehicle.process.send_signal(signal.SIGSTOP)  # silent until annpd has given up
         try:
             _, stderr = process.communicate(timeout=60)
