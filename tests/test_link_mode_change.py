@@ -15,8 +15,9 @@ import time
 from support_cli import REPO, annpd
 from support_vehicle import mavlink, mavutil, start_vehicle
 
+from annpd_cli.flight.session import _gps_healthy
 from annpd_cli.link import Link, change_mode, px4
-from annpd_cli.link.mode_change import ATTEMPTS, CONFIRM_S
+from annpd_cli.link.mode_change import ATTEMPTS, CONFIRM_S, TEXT_WAIT_S, ModeChange
 
 
 def _link_to(vehicle) -> Link:
@@ -50,8 +51,8 @@ def test_offboard_without_setpoints_is_refused_in_the_air():
     with start_vehicle("--seed", "1", speed="1") as vehicle:
         link = _link_to(vehicle)
         try:
-            link.wait_until(lambda: "LOCAL_POSITION_NED" in link.messages, 5.0, "a position")
-            time.sleep(1.5)  # five GPS fixes make the estimate valid
+            # Five GPS fixes make the estimate valid, and SYS_STATUS says so, as annpd fly --connect waits for.
+            link.wait_until(lambda: _gps_healthy(link), 10.0, "the GPS to be healthy")
             assert link.command(mavlink.MAV_CMD_NAV_TAKEOFF) == mavlink.MAV_RESULT_ACCEPTED
             assert link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mavlink.MAV_RESULT_ACCEPTED
             link.wait_until(lambda: link.status.armed, 3.0, "armed")
@@ -68,8 +69,9 @@ def test_offboard_without_setpoints_is_refused_in_the_air():
 
 
 class _StubbornPx4:
-    """A PX4 stand-in on UDP: heartbeats (1 Hz would do; 5 Hz keeps the test short) always in
-    POSCTL, every DO_SET_MODE acknowledged ACCEPTED and counted, nothing else answered."""
+    """A PX4 stand-in on UDP: heartbeats (5 Hz) always in POSCTL, every DO_SET_MODE acknowledged
+    ACCEPTED, nothing else answered. ``set_mode_commands`` counts the first sends (confirmation
+    0, not the link's retries), each once its ACK is out."""
 
     def __init__(self, client_port: int) -> None:
         self.conn = mavutil.mavlink_connection(
@@ -95,10 +97,11 @@ class _StubbornPx4:
                 )
             msg = self.conn.recv_match(type="COMMAND_LONG", blocking=True, timeout=0.05)
             if msg is not None and msg.command == mavlink.MAV_CMD_DO_SET_MODE:
-                self.set_mode_commands += 1
                 self.conn.mav.command_ack_send(
                     msg.command, mavlink.MAV_RESULT_ACCEPTED, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
                 )
+                if msg.confirmation == 0:
+                    self.set_mode_commands += 1
 
     def close(self) -> None:
         self._stop.set()
@@ -107,23 +110,33 @@ class _StubbornPx4:
 
 
 def test_an_accepted_mode_the_heartbeat_never_shows_is_sent_again_then_refused(udp_ports):
+    """Each try waits CONFIRM_S from its ACK for a heartbeat that shows the mode, on the clock of
+    whoever polls (vehicle time in a flight, here the test's own), then the refusal waits
+    TEXT_WAIT_S for the vehicle's reason."""
     (port,) = udp_ports(1)
     link = Link(f"udpin://127.0.0.1:{port}")
     stubborn = _StubbornPx4(port)
     try:
         link.wait_heartbeat(5.0)
-        started = time.monotonic()
-        change = change_mode(link, "AUTO.LAND")
-        took_s = time.monotonic() - started
+        now_s = 0.0
+        change = ModeChange(link, "AUTO.LAND", now_s)
+        for attempt in range(1, ATTEMPTS + 1):
+            link.wait_until(lambda tries=attempt: stubborn.set_mode_commands >= tries, 5.0, f"try {attempt}")
+            link.pump()  # its ACK, already in the link's socket
+            assert not change.poll(now_s)  # the ACK is seen now: the wait for the heartbeat starts
+            assert not change.poll(now_s + CONFIRM_S - 0.001) and change.attempts == attempt
+            now_s += CONFIRM_S
+            assert not change.poll(now_s)  # sent again, or refusing once the last try is over
+        assert change.attempts == ATTEMPTS == stubborn.set_mode_commands
+        assert not change.poll(now_s + TEXT_WAIT_S - 0.001)
+        assert change.poll(now_s + TEXT_WAIT_S + 0.001) and not change.confirmed
     finally:
         stubborn.close()
         link.close()
-    assert not change.confirmed and change.attempts == ATTEMPTS == stubborn.set_mode_commands
     assert change.refusal == (
         "the vehicle did not switch to AUTO.LAND: ACCEPTED, but its heartbeat still shows POSCTL "
         f"after {ATTEMPTS} tries"
     )
-    assert ATTEMPTS * CONFIRM_S <= took_s < ATTEMPTS * (CONFIRM_S + 0.5)
 
 
 def test_leaving_the_geofence_lands_and_the_line_says_what_the_heartbeat_shows(tmp_path):
