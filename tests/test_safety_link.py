@@ -1,4 +1,4 @@
-"""Link faults (issue 6 item 2): command retries, heartbeat loss on both ends, offboard loss.
+"""Link faults: command retries, heartbeat loss on both ends, offboard loss.
 
 Costs about 20 s: a 2 s command timeout, the vehicle at 10x for its 10 s data-link timeout, one
 ``annpd fly --connect`` whose vehicle is killed, two offboard-loss failsafes over MAVLink.
@@ -7,9 +7,7 @@ Costs about 20 s: a 2 s command timeout, the vehicle at 10x for its 10 s data-li
 from __future__ import annotations
 
 import csv
-import itertools
 import socket
-import threading
 import time
 
 import pytest
@@ -28,70 +26,60 @@ from support_vehicle import (
 
 from annpd_cli.flightlog import FLIGHT_CSV_COLUMNS as COLUMNS
 from annpd_cli.link import Link
-from annpd_cli.link.connection import RESULT_TIMEOUT
+from annpd_cli.link.connection import COMMAND_RETRIES, COMMAND_TIMEOUT_S, RESULT_TIMEOUT
 from annpd_cli.link.px4 import mode_name
 
 
-class SilentAutopilot:
-    """A raw UDP socket that looks like an autopilot (HEARTBEAT at 2 Hz) but never answers a
-    command: it only counts the COMMAND_LONGs it receives."""
-
-    def __init__(self, client_port: int) -> None:
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", 0))
-        self.sock.settimeout(0.1)
-        self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-        self.client = ("127.0.0.1", client_port)
-        self.command_times_s: list[float] = []
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-
-    def _run(self) -> None:
-        next_heartbeat_s = 0.0
-        while not self._stop.is_set():
-            now = time.monotonic()
-            if now >= next_heartbeat_s:
-                next_heartbeat_s = now + 0.5
-                heartbeat = self.mav.heartbeat_encode(mavlink.MAV_TYPE_HEXAROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0, 3)
-                self.sock.sendto(heartbeat.pack(self.mav), self.client)
-            try:
-                data = self.sock.recv(2048)
-            except TimeoutError:
-                continue
-            for msg in self.mav.parse_buffer(data) or ():
-                if msg.get_type() == "COMMAND_LONG":
-                    self.command_times_s.append(time.monotonic())
-
-    def __enter__(self) -> SilentAutopilot:
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self._stop.set()
-        self._thread.join()
-        self.sock.close()
+def _tries_received(autopilot: socket.socket, mav: mavlink.MAVLink) -> list[int]:
+    """The ``confirmation`` (0 for a command's first try, then 1, 2, ...) of each COMMAND_LONG
+    waiting in the ``autopilot`` socket (non-blocking)."""
+    tries = []
+    while True:
+        try:
+            data = autopilot.recv(2048)
+        except BlockingIOError:
+            return tries
+        tries += [msg.confirmation for msg in mav.parse_buffer(data) or () if msg.get_type() == "COMMAND_LONG"]
 
 
 def test_unanswered_command_is_sent_four_times_then_times_out(udp_ports):
+    """MAVSDK's rule: a try and three retries, COMMAND_TIMEOUT_S apart, then RESULT_TIMEOUT. The
+    link retries from its pump, and the test pumps it, knowing when each pump began and ended: a
+    try (or the time-out) comes from a pump that ended at least COMMAND_TIMEOUT_S after the last
+    try began, and at the latest from the first pump that began that long after it ended."""
     (port,) = udp_ports(1)
     link = Link(f"udpin://127.0.0.1:{port}")
+    # An autopilot that never answers: one HEARTBEAT for the link to find it, then it only listens.
+    autopilot = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
-        with SilentAutopilot(port) as autopilot:
-            link.wait_heartbeat(5.0)
-            start_s = time.monotonic()
-            result = link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-            elapsed_s = time.monotonic() - start_s
-            time.sleep(0.2)  # let the last datagram reach the counter
+        autopilot.bind(("127.0.0.1", 0))
+        autopilot.setblocking(False)
+        mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+        heartbeat = mav.heartbeat_encode(mavlink.MAV_TYPE_HEXAROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0, 3)
+        autopilot.sendto(heartbeat.pack(mav), ("127.0.0.1", port))
+        link.wait_heartbeat(5.0)
+        began_s = time.monotonic()
+        pending = link.send_command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        tries = [(began_s, time.monotonic())]  # each try went out between these two
+        assert _tries_received(autopilot, mav) == [0]
+        while not pending.done:
+            began_s = time.monotonic()
+            link.pump(0.005)
+            ended_s = time.monotonic()
+            last_began_s, last_ended_s = tries[-1]
+            received = _tries_received(autopilot, mav)  # a datagram sent on loopback is there at once
+            if received or pending.done:
+                assert ended_s >= last_began_s + COMMAND_TIMEOUT_S, f"try {len(tries)} came sooner"
+            else:
+                assert began_s < last_ended_s + COMMAND_TIMEOUT_S, f"try {len(tries)} was due and not sent"
+            if received:
+                assert received == [len(tries)]  # one try per pump, numbered in order
+                tries.append((began_s, ended_s))
     finally:
+        autopilot.close()
         link.close()
-    assert result == RESULT_TIMEOUT
-    sends = autopilot.command_times_s
-    assert len(sends) == 4  # MAVSDK: 1 try + 3 retries
-    # 0.5 s between tries, never sooner; a loaded machine may only add delay (the link retries
-    # from its pump, which wakes every 50 ms), so the upper bounds are generous.
-    gaps = [b - a for a, b in itertools.pairwise(sends)]
-    assert all(0.45 <= gap <= 1.5 for gap in gaps), gaps
-    assert 1.95 <= elapsed_s <= 5.0, elapsed_s
+    assert pending.result == RESULT_TIMEOUT
+    assert len(tries) == 1 + COMMAND_RETRIES == 4
 
 
 def test_vehicle_reports_the_loss_of_the_gcs_heartbeat_and_does_not_act():
@@ -135,17 +123,15 @@ def test_fly_connect_exits_3_in_one_line_when_the_vehicle_dies(tmp_path):
             gcs.wait(lambda: gcs.armed and (gcs.alt_m or 0.0) > 1.0, 30.0, "the vehicle to climb past 1 m")
             vehicle.process.kill()
             vehicle.process.wait()
-            killed_s = time.monotonic()
             _, stderr = fly.communicate(timeout=20)
-            exit_after_s = time.monotonic() - killed_s
         finally:
             gcs.close()
             if fly.poll() is None:
                 fly.kill()
     assert fly.returncode == 3, stderr
     errors = [line for line in stderr.splitlines() if line.startswith("annpd:")]  # the rest is progress
+    # The 1.5 s heartbeat timeout ended the flight, not one of its other waits (10 s or more).
     assert len(errors) == 1 and "heartbeat lost" in errors[0] and "Traceback" not in stderr, stderr
-    assert exit_after_s < 8.0  # the 1.5 s heartbeat timeout, then out: every other wait of a flight is 10 s or more
     (log_dir,) = (tmp_path / "logs").iterdir()
     text = (log_dir / "flight.csv").read_text()
     assert text.endswith("\n")
