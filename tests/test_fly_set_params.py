@@ -45,6 +45,7 @@ type = "land"
 """
 EXIT_INTERRUPTED = 130
 EXIT_LINK_LOST = 3
+HEARTBEAT_TIMEOUT_S = 1.5  # annpd_cli.link.Link's
 
 
 def _mission(directory: Path, hover_s: float = 2.0) -> Path:
@@ -170,12 +171,16 @@ def test_a_link_lost_for_good_names_the_values_to_set_again(tmp_path):
         finally:
             vehicle.process.send_signal(signal.SIGCONT)
         assert process.returncode == EXIT_LINK_LOST, stderr
-        assert re.search(
+        line = re.search(
             r"^warning: could not restore the vehicle's parameters \(heartbeat lost: nothing from the vehicle for "
-            r"1\.\d s\): set MPC_Z_VEL_MAX_DN = 1\.5, MPC_XY_VEL_MAX = 12 again by hand$",
+            r"(\d+\.\d) s\): set MPC_Z_VEL_MAX_DN = 1\.5, MPC_XY_VEL_MAX = 12 again by hand$",
             stderr,
             re.MULTILINE,
-        ), stderr
+        )
+        assert line is not None, stderr
+        # The silence annpd saw: its heartbeat timeout, or more on a loaded machine (it looks every
+        # 50 ms, when it gets to run).
+        assert float(line[1]) >= HEARTBEAT_TIMEOUT_S, stderr
         assert "restored the" not in stderr and "set for this flight" in "".join(said)
         # What the line says: the vehicle still holds the flight's values.
         assert _vehicle_params(vehicle, ["MPC_XY_VEL_MAX"]) == {"MPC_XY_VEL_MAX": 20.0}
