@@ -80,6 +80,29 @@ def child_processes(pid: int) -> dict[int, list[str]]:
     return children
 
 
+def process_state(pid: int) -> str:
+    """The state letter of process ``pid`` (``R``, ``S``, ``T`` stopped, ``Z`` exited...), or "" once
+    it is gone."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return ""
+    return stat[stat.rindex(")") + 2]
+
+
+def pending_signals(pid: int) -> set[int]:
+    """The signals sent to process ``pid`` and not yet handled (a stopped process keeps them)."""
+    try:
+        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+    except OSError:
+        return set()
+    mask = 0
+    for line in lines:
+        if line.startswith(("SigPnd:", "ShdPnd:")):
+            mask |= int(line.split()[1], 16)
+    return {number for number in range(1, 65) if mask & (1 << (number - 1))}
+
+
 def wait_for(condition: Callable[[], bool], timeout_s: float, what: str) -> None:
     """Poll ``condition()`` (every 2 ms: an event such as a file or a process appearing is then
     acted on at once) until it holds; AssertionError naming ``what`` after ``timeout_s``."""

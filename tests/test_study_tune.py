@@ -4,10 +4,12 @@ study resumed from its SQLite file, best-gains.toml that fly and compare accept)
 from __future__ import annotations
 
 import json
+import os
+import signal
 from pathlib import Path
 
 import pytest
-from support_cli import REPO, annpd
+from support_cli import REPO, annpd, annpd_background, child_processes, pending_signals, process_state, wait_for
 
 from annpd_cli.control import PidPosGains, load_gains
 from annpd_cli.study.space import SpaceError, load_space
@@ -185,19 +187,25 @@ def test_bad_tune_arguments_are_one_line_and_write_nothing(tmp_path, args, messa
 
 
 def test_ctrl_c_keeps_the_complete_trials_and_a_rerun_goes_on(tmp_path):
-    import signal
-    import time
-
-    from support_cli import annpd_background
-
     out = tmp_path / "tune"
     args = ["tune", "pid", HOVER, "--params", _space(tmp_path), "--seeds", "1", "--holdout", "2", "--jobs", "1"]
     tune = annpd_background(*args, "--trials", "3", "--out", out)
-    deadline = time.monotonic() + 240
-    while time.monotonic() < deadline and not (out / "trials" / "0001" / "gains.toml").is_file():
-        assert tune.poll() is None, tune.communicate()
-        time.sleep(0.2)
-    tune.send_signal(signal.SIGINT)  # trial 0 is complete, trial 1 in flight
+
+    def trial_1_flight() -> int | None:
+        flights = child_processes(tune.pid).items()
+        return next((pid for pid, command in flights if any("trials/0001/" in arg for arg in command)), None)
+
+    wait_for(lambda: tune.poll() is not None or trial_1_flight() is not None, 240, "trial 1's flight")
+    assert tune.poll() is None, tune.communicate()
+    # Trial 0 is complete (trial 1 is asked for after it). Trial 1's flight is held stopped until
+    # the tune, after Ctrl-C, has sent it SIGINT: it cannot end before, so trial 1 is cut short.
+    flight = trial_1_flight()
+    assert flight is not None
+    os.kill(flight, signal.SIGSTOP)
+    wait_for(lambda: process_state(flight) == "T", 10, "trial 1's flight to stop")
+    tune.send_signal(signal.SIGINT)
+    wait_for(lambda: signal.SIGINT in pending_signals(flight), 30, "the tune to stop trial 1's flight")
+    os.kill(flight, signal.SIGCONT)
     _, stderr = tune.communicate(timeout=60)
     assert tune.returncode == 130, stderr
     assert stderr.strip().splitlines()[-1] == (
