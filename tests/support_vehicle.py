@@ -14,9 +14,10 @@ and binds ``offboard_local_port`` (like 14580); likewise ``gcs_port`` / ``gcs_lo
 On exit it gets SIGTERM, then SIGKILL if it has not stopped within 5 s.
 
 Also here: :func:`exit_counters` (the endpoint counters of the vehicle's exit line), a minimal
-pymavlink client (:func:`mavlink_client`, :func:`command_long`, ...), :class:`LockstepClient` (one
-setpoint per sample, as contracts §3 asks), :class:`GcsWatcher` (a passive ground station that
-records modes and vehicle time) and :func:`write_short_mission` (a 9 s flight for ``annpd fly``).
+pymavlink client (:func:`mavlink_client`, :func:`command_long`, :func:`messages_within`, ...),
+:class:`LockstepClient` (one setpoint per sample, as contracts §3 asks), :class:`GcsWatcher` (a
+passive ground station that records modes and vehicle time) and :func:`write_short_mission` (a 9 s
+flight for ``annpd fly``).
 """
 
 from __future__ import annotations
@@ -143,6 +144,27 @@ def wait_message(conn: mavutil.mavfile, msg_type: str | list[str], timeout_s: fl
         if msg is not None and (condition is None or condition(msg)):
             return msg
     return None
+
+
+def messages_within(conn: mavutil.mavfile, msg_type: str | list[str], vehicle_ms: int, timeout_s: float = 10.0):
+    """The messages of ``msg_type`` that arrive while vehicle time (ATTITUDE's, streamed by default)
+    moves on by ``vehicle_ms``. The vehicle answers a request within a few physics steps of its
+    arrival, so no answer in that much vehicle time means none at all, however loaded the machine."""
+    types = [msg_type] if isinstance(msg_type, str) else list(msg_type)
+    found: list = []
+    first_ms = None
+    deadline = time.monotonic() + timeout_s
+    while (left_s := deadline - time.monotonic()) > 0:
+        msg = conn.recv_match(type=[*types, "ATTITUDE"], blocking=True, timeout=left_s)
+        if msg is None:
+            continue
+        if msg.get_type() != "ATTITUDE":
+            found.append(msg)
+        elif first_ms is None:
+            first_ms = msg.time_boot_ms
+        elif msg.time_boot_ms - first_ms >= vehicle_ms:
+            return found
+    raise AssertionError(f"vehicle time did not move on by {vehicle_ms} ms within {timeout_s} s")
 
 
 def command_long(

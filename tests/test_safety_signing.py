@@ -134,11 +134,15 @@ def test_signed_vehicle_drops_an_unsigned_clients_commands_and_setpoints(key_fil
             conn.mav.command_long_send(vehicle.sysid, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
             conn.mav.set_attitude_target_send(0, vehicle.sysid, 1, 7, [1.0, 0.0, 0.0, 0.0], 0, 0, 0, 0.9)
             conn.mav.param_request_read_send(vehicle.sysid, 1, b"MPC_THR_HOVER", -1)
-            assert wait_message(conn, ["COMMAND_ACK", "PARAM_VALUE"], 1.0) is None
-            # The setpoint matched the t = 0 sample, yet was dropped: the vehicle waited 0.5 s,
-            # then went on at real time.
-            later = wait_message(conn, "LOCAL_POSITION_NED", 2.0, lambda m: m.time_boot_ms > 0)
-            assert later is not None
+            # The setpoint matched the t = 0 sample, yet was dropped: the vehicle waited 0.5 s, then
+            # went on at real time. Any answer would have come at once, before it moved on.
+            answers = []
+            while (msg := wait_message(conn, ["COMMAND_ACK", "PARAM_VALUE", "LOCAL_POSITION_NED"], 10.0)) is not None:
+                if msg.get_type() != "LOCAL_POSITION_NED":
+                    answers.append(msg.get_type())
+                elif msg.time_boot_ms > 0:
+                    break
+            assert msg is not None and answers == []
             heartbeat = wait_message(conn, "HEARTBEAT", 2.0)
             assert not heartbeat.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
         finally:
@@ -182,9 +186,7 @@ def test_link_drops_a_heartbeat_signed_with_another_key(udp_ports):
         mav.signing.timestamp = int((time.time() - 1420070400) * 100_000)
         heartbeat = mav.heartbeat_encode(mavlink.MAV_TYPE_HEXAROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0, 3)
         sender.sendto(heartbeat.pack(mav), ("127.0.0.1", port))
-        deadline = time.monotonic() + 0.5
-        while time.monotonic() < deadline:
-            link.pump(0.05)
+        link.wait_until(lambda: link.rejected_signatures > 0 or link.status.heartbeats > 0, 10.0, "the heartbeat")
         assert link.status.heartbeats == 0, "a heartbeat signed with another key was accepted"
         assert link.rejected_signatures == 1
     finally:

@@ -18,6 +18,7 @@ from support_vehicle import (
     mavlink,
     mavlink_client,
     mavutil,
+    messages_within,
     say_hello,
     start_vehicle,
     wait_message,
@@ -183,9 +184,7 @@ def test_set_message_interval_starts_and_stops_actuator_output_status(vehicle, c
     assert status.active == 6 and len(status.actuator) == 32
     ack = command_long(conn, vehicle.sysid, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, -1)
     assert ack.result == mavlink.MAV_RESULT_ACCEPTED
-    time.sleep(0.1)
-    drain(conn)
-    assert wait_message(conn, "ACTUATOR_OUTPUT_STATUS", 0.3) is None
+    assert messages_within(conn, "ACTUATOR_OUTPUT_STATUS", 300) == []  # 15 periods of it after the ACK
     ack = command_long(conn, vehicle.sysid, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 9999, 1000)
     assert ack.result == mavlink.MAV_RESULT_FAILED
 
@@ -272,7 +271,7 @@ def test_param_set_round_trip_and_failure_injection_gate(vehicle, conn):
             -1,
             mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST,
         )
-        assert wait_message(conn, "PARAM_VALUE", 0.3) is None
+        assert messages_within(conn, "PARAM_VALUE", 300) == []
 
 
 def test_ping_mission_list_and_timesync(vehicle, conn):
@@ -321,7 +320,7 @@ def test_each_link_answers_whoever_last_sent_to_it(vehicle):
         sock.sendto(two_pings, ("127.0.0.1", vehicle.gcs_local_port))  # two frames in one datagram
         parser = mavlink.MAVLink(None)
         pongs, streamed = set(), set()
-        deadline = time.monotonic() + 2.0
+        deadline = time.monotonic() + 10.0  # an outer bound: the 1 Hz HEARTBEAT ends it in a second or so
         while time.monotonic() < deadline and not (pongs == {1, 2} and "HEARTBEAT" in streamed):
             data, _ = sock.recvfrom(4096)
             for msg in parser.parse_buffer(data) or ():

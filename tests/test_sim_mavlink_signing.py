@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 import pytest
-from support_vehicle import mavlink_client, start_vehicle, wait_message
+from support_vehicle import mavlink_client, messages_within, start_vehicle, wait_message
 
 from sim.mavlink.signing import SigningKeyError, load_key
 
@@ -53,7 +53,7 @@ def test_signed_link(tmp_path):
             heartbeat = wait_message(conn, "HEARTBEAT", 3.0)
             assert heartbeat is not None and heartbeat._signed  # everything sent is signed
             conn.mav.ping_send(1, 1, 0, 0)  # unsigned: dropped
-            assert wait_message(conn, "PING", 0.5) is None
+            assert messages_within(conn, "PING", 500) == []
             conn.mav.signing.sign_outgoing = True
             conn.mav.ping_send(2, 2, 0, 0)  # signed with the key: answered
             pong = wait_message(conn, "PING", 2.0)
