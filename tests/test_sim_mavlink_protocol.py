@@ -51,7 +51,7 @@ def drained(request):
         drain(request.getfixturevalue("conn"))
 
 
-def vehicle_ms_until_heartbeat(conn, timeout_s: float = 3.0):
+def vehicle_ms_until_heartbeat(conn, timeout_s: float = 10.0):
     """The next HEARTBEAT, and how much vehicle time (ms, from ATTITUDE at 100 Hz) passed before it."""
     first_ms = last_ms = None
     deadline = time.monotonic() + timeout_s
@@ -79,8 +79,9 @@ def test_heartbeat_identifies_a_px4_hexarotor(vehicle, conn):
 def test_gcs_link_streams_too(vehicle):
     gcs = mavlink_client(vehicle.gcs_port)
     try:
-        assert wait_message(gcs, "HEARTBEAT", 3.0) is not None
-        assert wait_message(gcs, "LOCAL_POSITION_NED", 3.0) is not None  # 1 Hz on this link
+        # 1 Hz streams: 10 s of wall time is an outer bound only, for a loaded machine.
+        assert wait_message(gcs, "HEARTBEAT", 10.0) is not None
+        assert wait_message(gcs, "LOCAL_POSITION_NED", 10.0) is not None  # 1 Hz on this link
     finally:
         gcs.close()
 
@@ -334,7 +335,7 @@ def test_each_link_answers_whoever_last_sent_to_it(vehicle):
         # Put the link back: a client on its default remote port speaks, and is answered again.
         gcs = mavlink_client(vehicle.gcs_port)
         say_hello(gcs, vehicle.gcs_local_port)
-        assert wait_message(gcs, "HEARTBEAT", 3.0) is not None
+        assert wait_message(gcs, "HEARTBEAT", 10.0) is not None
         gcs.close()
 
 
