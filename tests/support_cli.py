@@ -5,6 +5,10 @@ instance) and sends ground-station traffic to UDP 14550, like PX4 SITL. Tests th
 default therefore run inside their own network namespace (``unshare -n``, root only), where no
 other program's ports exist; elsewhere they fall back to the host's loopback, where annpd's own
 free-instance search keeps them clear of ports in use.
+
+For tests that act at an instant they see happen rather than after a sleep: :func:`wait_for`, and
+what Linux's /proc tells of a running annpd (:func:`child_processes`, :func:`process_state`,
+:func:`pending_signals`).
 """
 
 from __future__ import annotations
