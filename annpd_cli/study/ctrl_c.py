@@ -3,10 +3,15 @@
 A KeyboardInterrupt is raised wherever the main thread happens to be. In a study's loop that can
 be just after a flight ended and before its result is kept: the flight's result taken from the
 engine but not yet in the table, or its row in the table's memory but not yet in results.csv (the
-interruption's message then counts a flight the file does not have). While :class:`CtrlC` is
-entered, SIGINT only sets :attr:`CtrlC.pressed`; the loop waits for flights at most ``POLL_S``
-at a time, keeps every flight that came back, and stops at the next check. A SIGINT that was
-ignored when annpd started (a background job of a shell without job control) stays ignored.
+interruption's message then counts a flight the file does not have). And it can come late: the
+kernel may hand a process's SIGINT to any of its threads, and when that is a flight's waiting
+thread, Python's handler runs only once the main thread wakes, which a wait without a time-out
+does when a flight ends (so Ctrl-C went unheeded for the rest of the flight).
+
+While :class:`CtrlC` is entered, SIGINT only sets :attr:`CtrlC.pressed`; the loop waits for
+flights at most ``POLL_S`` at a time (the main thread then runs the handler, whichever thread took
+the signal), keeps what came back, and stops at the next check. A SIGINT that was ignored when
+annpd started (a background job of a shell without job control) stays ignored.
 """
 
 from __future__ import annotations

@@ -33,6 +33,7 @@ from annpd_cli.compare import mean_std
 from annpd_cli.control import GainsError, dump_gains, gains_with
 from annpd_cli.mission import Mission
 from annpd_cli.study.bundle import MissionBundle
+from annpd_cli.study.ctrl_c import POLL_S, CtrlC
 from annpd_cli.study.engine import Engine, FlownFlight, StudyFlight
 from annpd_cli.study.files import write_text_atomically
 from annpd_cli.study.space import Space
@@ -191,8 +192,8 @@ def run_tune(setup: TuneSetup, study: Any, engine: Engine, on_flight: OnFlight |
     def done_count() -> int:
         return len(study.get_trials(deepcopy=False, states=(complete,)))
 
-    try:
-        while done_count() < setup.trials or running:
+    with CtrlC() as ctrl_c:
+        while (done_count() < setup.trials or running) and not ctrl_c.pressed:
             while len(running) < parallel and done_count() + len(running) < setup.trials:
                 trial = study.ask(distributions)
                 try:
@@ -208,7 +209,7 @@ def run_tune(setup: TuneSetup, study: Any, engine: Engine, on_flight: OnFlight |
                 for seed in setup.seeds:
                     tag = f"{trial.number}/{seed}"
                     engine.submit(_flight(setup, text, seed, tag, f"{trial_dir}/{setup.controller}-s{seed}"))
-            for flown in engine.wait():
+            for flown in engine.wait(POLL_S):
                 if on_flight is not None:
                     on_flight(flown)
                 number, _, seed_text = flown.flight.tag.partition("/")
@@ -230,12 +231,13 @@ def run_tune(setup: TuneSetup, study: Any, engine: Engine, on_flight: OnFlight |
                 stats = _scores(run.summaries, setup.seeds)
                 run.trial.set_user_attr("train", stats)
                 study.tell(run.trial, stats["mean"])
-    except KeyboardInterrupt:
-        engine.cancel()
+        if ctrl_c.pressed:
+            engine.cancel()
+    if ctrl_c.pressed:  # read again with SIGINT's handler back: one during the last check is not lost
         raise TuneInterrupted(
             f"interrupted: {done_count()} of {setup.trials} trials complete in {setup.out_dir / OPTUNA_DB}; "
             "run it again to resume"
-        ) from None
+        )
     return _finish(setup, study, engine, on_flight)
 
 
@@ -254,18 +256,19 @@ def _finish(setup: TuneSetup, study: Any, engine: Engine, on_flight: OnFlight | 
     write_text_atomically(best_path, dump_gains(gains, comment=header))
     summaries: dict[int, dict[str, Any] | None] = {}
     holdout_text = dump_gains(gains)
-    try:
+    with CtrlC() as ctrl_c:
         for seed in setup.holdout:
             flight = _flight(setup, holdout_text, seed, str(seed), f"holdout/{setup.controller}-s{seed}")
             engine.submit(flight)
-        while engine.pending:
-            for flown in engine.wait():
+        while engine.pending and not ctrl_c.pressed:
+            for flown in engine.wait(POLL_S):
                 if on_flight is not None:
                     on_flight(flown)
                 summaries[int(flown.flight.tag)] = flown.summary
-    except KeyboardInterrupt:
-        engine.cancel()
-        raise TuneInterrupted(f"interrupted while flying the held-out seeds; {best_path} is written") from None
+        if ctrl_c.pressed:
+            engine.cancel()
+    if ctrl_c.pressed:
+        raise TuneInterrupted(f"interrupted while flying the held-out seeds; {best_path} is written")
     holdout = _scores(summaries, setup.holdout) if setup.holdout else None
     if holdout is not None:
         header += f"; held out {holdout['mean']:.4f} ± {holdout['std']:.4f} m (seeds {_seed_text(setup.holdout)})"
