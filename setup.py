@@ -62,6 +62,7 @@ COMPILED_GROUPS: dict[str, list[str]] = {
         "sim/mavlink/context.py",
         "sim/mavlink/counters.py",
         "sim/mavlink/endpoint.py",
+        "sim/mavlink/extra_messages.py",
         "sim/mavlink/framing.py",
         "sim/mavlink/ftp.py",
         "sim/mavlink/link.py",

@@ -77,9 +77,14 @@ def pack_unsigned(msg: mavlink.MAVLink_message, mav: mavlink.MAVLink) -> bytes:
         packed: bytes = msg.pack(mav)
         return packed
     payload: bytes = cls.unpacker.pack(*getter(msg))
-    # MAVLink 2 drops trailing zero bytes, keeping at least one (pymavlink's _pack).
+    return frame_v2(mav, cls.id, cls.crc_extra, payload)
+
+
+def frame_v2(mav: mavlink.MAVLink, msg_id: int, crc_extra: int, payload: bytes) -> bytes:
+    """The unsigned MAVLink 2 frame of message ``msg_id`` carrying ``payload`` (its trailing zero
+    bytes dropped, at least one kept, as pymavlink's ``_pack``), with ``mav``'s sequence number
+    and ids and the message's ``crc_extra``."""
     stripped = payload.rstrip(b"\0") or payload[:1]
-    msg_id = cls.id
     header = _HEADER.pack(
         mavlink.PROTOCOL_MARKER_V2,
         len(stripped),
@@ -92,7 +97,7 @@ def pack_unsigned(msg: mavlink.MAVLink_message, mav: mavlink.MAVLink) -> bytes:
         msg_id >> 16,
     )
     body = header[1:] + stripped
-    crc = _crc16(body + bytes((cls.crc_extra,))).crc
+    crc = _crc16(body + bytes((crc_extra,))).crc
     return header[:1] + body + _CRC.pack(crc)
 
 

@@ -13,7 +13,9 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sim.mavlink import extra_messages
 from sim.mavlink.counters import EndpointCounters
+from sim.mavlink.extra_messages import MessageSpec
 from sim.mavlink.framing import pack_unsigned, split_frames
 from sim.mavlink.streams import StreamSchedule
 from sim.mavlink.transport import Address, TransportConfig
@@ -61,7 +63,14 @@ class Link:
     def send(self, msg: mavlink.MAVLink_message) -> None:
         """Pack ``msg`` once with this link's sequence number and queue it for :meth:`flush`."""
         mav = self.mav
-        buf = msg.pack(mav) if mav.signing.sign_outgoing else pack_unsigned(msg, mav)
+        self._queue_frame(msg.pack(mav) if mav.signing.sign_outgoing else pack_unsigned(msg, mav))
+
+    def send_extra(self, spec: MessageSpec, values: Mapping[str, object]) -> None:
+        """Queue a message the pymavlink dialect lacks (:mod:`sim.mavlink.extra_messages`)."""
+        self._queue_frame(extra_messages.pack_frame(self.mav, spec, values))
+
+    def _queue_frame(self, buf: bytes) -> None:
+        mav = self.mav
         mav.seq = (mav.seq + 1) & 0xFF
         if self._queued_bytes + len(buf) > self.transport.max_datagram_bytes:
             self.flush()
@@ -88,11 +97,13 @@ class Link:
         counters = self._counters
         frames, bad_pieces = split_frames(datagram)
         counters.malformed += bad_pieces
-        decode = self.mav.decode
+        mav = self.mav
         messages = []
         for frame in frames:
             try:
-                msg = decode(frame)
+                msg = mav.decode(frame)
+                if isinstance(msg, mavlink.MAVLink_unknown):
+                    msg = _decode_extra(mav, frame)
             except mavlink.MAVError as exc:
                 if exc.message == _INVALID_SIGNATURE:
                     counters.bad_signature += 1
@@ -102,7 +113,7 @@ class Link:
             except Exception:  # noqa: BLE001 - whatever the bytes, the vehicle keeps flying
                 counters.malformed += 1
                 continue
-            if isinstance(msg, mavlink.MAVLink_unknown):
+            if msg is None:
                 counters.unknown += 1
                 continue
             messages.append(msg)
@@ -116,3 +127,19 @@ class Link:
     def close(self) -> None:
         """Close the transport."""
         self.transport.close()
+
+
+def _decode_extra(mav: mavlink.MAVLink, frame: bytearray) -> mavlink.MAVLink_message | None:
+    """A frame pymavlink does not know: a message of :mod:`~sim.mavlink.extra_messages`, checked
+    (CRC, signature) and given as a plain pymavlink message with its fields as attributes, or None."""
+    received = extra_messages.decode_frame(mav, frame)
+    if received is None:
+        return None
+    spec = received.spec
+    msg = mavlink.MAVLink_message(spec.msg_id, spec.name)
+    msg._header = mavlink.MAVLink_header(
+        spec.msg_id, srcSystem=received.src_system, srcComponent=received.src_component
+    )
+    for name, value in received.values.items():
+        setattr(msg, name, value)
+    return msg
