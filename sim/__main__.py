@@ -30,6 +30,7 @@ from pathlib import Path
 import sim
 from sim.autopilot.params import check_boot_value
 from sim.clock import Clock, ClockConfig
+from sim.failures import OPTION_SYNTAX, ScheduledFailure, parse_failure
 from sim.mavlink import streams
 from sim.mavlink.endpoint import Endpoint
 from sim.mavlink.link import LinkConfig
@@ -70,6 +71,13 @@ def _mass_kg(text: str) -> float:
     if not mass_kg > 0.0:
         raise argparse.ArgumentTypeError(f"mass must be > 0 kg: {text!r}")
     return mass_kg
+
+
+def _failure(text: str) -> ScheduledFailure:
+    try:
+        return parse_failure(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _port(text: str) -> int:
@@ -160,6 +168,21 @@ def build_parser() -> argparse.ArgumentParser:
         help="MAVLink 2 signing key file (32 bytes, 64 hex digits, or a passphrase "
         "hashed with SHA-256 as MAVProxy does): sign everything sent and drop "
         "what is not signed with it (HEARTBEAT excepted, as PX4)",
+    )
+    parser.add_argument(
+        "--no-esc-telemetry",
+        action="store_true",
+        help="PWM ESCs: no ESC telemetry (no ESC_STATUS/ESC_INFO, nothing for PX4's failure detector)",
+    )
+    parser.add_argument(
+        "--failure",
+        action="append",
+        default=[],
+        type=_failure,
+        metavar=OPTION_SYNTAX,
+        help="an unannounced motor failure (repeatable): motor N (1-6) fails as kind stop (stops though "
+        "commanded), prop (loses its propeller) or esc (its ESC dies, telemetry stops) S seconds of "
+        "vehicle time after arming; nothing on MAVLink announces it, one line on stderr records it",
     )
     parser.add_argument(
         "--param",
@@ -258,6 +281,11 @@ def link_configs(args: argparse.Namespace) -> tuple[LinkConfig, LinkConfig]:
     return LinkConfig("offboard", offboard, streams.ONBOARD_RATES_HZ), LinkConfig("gcs", gcs, streams.GCS_RATES_HZ)
 
 
+def _log_line(line: str) -> None:
+    """A line of the vehicle's log: stderr (``--log-file``), at once."""
+    print(line, file=sys.stderr, flush=True)
+
+
 class _ParentWatch:
     """Notices that the starting process has gone: ``os.getppid()`` changes when it dies (the
     vehicle is re-parented to init or a subreaper)."""
@@ -354,6 +382,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             turbulence=args.turbulence,
             noise=not args.no_noise,
             params=params,
+            esc_telemetry=not args.no_esc_telemetry,
+            failures=tuple(args.failure),
         )
     )
     # PX4 SITL: MAV_SYS_ID = instance + 1, unless a boot parameter says otherwise.
@@ -362,7 +392,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     offboard, gcs = link_configs(args)
     clock = Clock(ClockConfig(speed=args.speed, step_s=vehicle.PHYSICS_DT_S), time.monotonic())
     try:
-        endpoint = Endpoint(vehicle, (offboard, gcs), clock, sysid, signing_key)
+        endpoint = Endpoint(vehicle, (offboard, gcs), clock, sysid, signing_key, log=_log_line)
     except OSError as exc:
         print(f"sim: cannot bind: {exc}", file=sys.stderr)
         return 1

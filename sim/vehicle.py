@@ -16,14 +16,18 @@ from typing import ClassVar, NamedTuple
 from pymavlink.dialects.v20 import common as mavlink
 
 from sim.autopilot.autopilot import Autopilot
+from sim.autopilot.events import Event
+from sim.autopilot.health import MOTORS_ESCS
 from sim.autopilot.modes import CommandResult, FlightMode, LandedState
 from sim.autopilot.offboard import OffboardKind
 from sim.autopilot.params import Parameters
 from sim.autopilot.setpoints import OffboardSetpoint
 from sim.environment.navigation import NavigationEstimator, SensorParams
 from sim.environment.wind import WindModel, WindParams
+from sim.failures import FailureSchedule, ScheduledFailure
 from sim.physics.airframe import ROTOR_COUNT, AirframeParams
 from sim.physics.battery import Battery, BatteryParams
+from sim.physics.motors import EscReport, FailureKind, MotorParams, Motors
 from sim.physics.multirotor import Multirotor
 from sim.physics.rotation import Quat, Vec3
 
@@ -32,6 +36,9 @@ PHYSICS_DT_S = 0.002  # the physics step: a fixed 500 Hz
 _STEP_US = 2000  # PHYSICS_DT_S in µs
 _WIND_EVERY = 10  # turbulence filters at 50 Hz
 _BATTERY_EVERY = 50  # battery at 10 Hz
+_ESC_EVERY = 10  # ESC telemetry at 50 Hz, sampled just before each commander tick
+ESC_SAMPLE_DT_S = _ESC_EVERY * PHYSICS_DT_S
+_FAILURE_WORDS = {FailureKind.STOP: "stopped", FailureKind.PROP: "lost its propeller", FailureKind.ESC: "lost its ESC"}
 
 
 @dataclass
@@ -52,13 +59,20 @@ class VehicleConfig:
     gust_speed_mps: float = 0.0
     #: PX4 parameters to boot with, {NAME: value}, over the vehicle's defaults (``--param``).
     params: dict[str, float] = field(default_factory=dict)
+    #: DShot ESCs with telemetry (ESC_STATUS, ESC_INFO, the failure detector's input); False: PWM
+    #: ESCs, nothing reported (``--no-esc-telemetry``).
+    esc_telemetry: bool = True
+    #: Unannounced motor failures, each at a vehicle time after arming (``--failure``).
+    failures: tuple[ScheduledFailure, ...] = ()
 
 
 class Telemetry(NamedTuple):
     """A snapshot of what the endpoint streams. Estimate fields = what PX4's EKF would publish.
 
     Frames: local NED (m, m/s, m/s²; origin = home), body FRD (rad/s), quaternions (w, x, y, z)
-    body → NED. ``motor_outputs`` are the commands 0..1 sent to the ESCs (a dead rotor reads 0.0).
+    body → NED. ``motor_outputs`` are the commands 0..1 sent to the ESCs (a motor the autopilot
+    stops reads 0.0; one that failed unannounced keeps its command); ``motor_failed`` is the truth,
+    which rotors give no thrust.
     Immutable. A named tuple rather than a frozen dataclass because the endpoint builds one for
     most physics steps: a frozen dataclass's ``__init__`` sets each of its 36 fields through
     ``object.__setattr__`` and cost about as much as a whole physics step.
@@ -100,6 +114,11 @@ class Telemetry(NamedTuple):
     offboard_body_rates: bool  # OFFBOARD is flying body-rate setpoints (PX4 base_mode 129, not 145)
     hover_thrust_estimate: float  # PX4's hover_thrust_estimate (logged by PX4, not streamed), normalised
     hover_thrust_estimate_valid: bool
+    esc_reports: tuple[EscReport, ...] | None  # each ESC's latest telemetry in motor order; None: PWM ESCs
+    esc_counter: int  # ESC telemetry samples taken (PX4 esc_status.counter)
+    motors_present: bool  # the motors/ESCs health component is present (ESC telemetry is coming)
+    motors_healthy: bool  # ... and has no health failure (SYS_STATUS MOTOR_OUTPUTS health)
+    health_blocks_arming: bool  # a health failure keeps the vehicle from arming (SYS_STATUS PREARM_CHECK)
 
 
 _MOTOR_FAILURE_TYPES = frozenset({mavlink.FAILURE_TYPE_OK, mavlink.FAILURE_TYPE_OFF})
@@ -136,6 +155,11 @@ class Vehicle:
         self._nav = NavigationEstimator(SensorParams(), config.seed, PHYSICS_DT_S, config.noise)
         self._autopilot = Autopilot(self.params, self.airframe, PHYSICS_DT_S)
         self._battery = Battery(BatteryParams())
+        self._motors = Motors(self.airframe, MotorParams())
+        self._failures = FailureSchedule(config.failures) if config.failures else None
+        self._first_arm_us: int | None = None
+        #: Lines for the vehicle's log (stderr), taken by :meth:`pop_log_lines`.
+        self._log_lines: list[str] = []
         self._step = 0
         self._cos_home_lat = math.cos(math.radians(config.home_lat_deg))
         # The endpoint asks for telemetry several times per step; any input or step invalidates it.
@@ -167,10 +191,43 @@ class Vehicle:
             self._battery.update(commands, _BATTERY_EVERY * PHYSICS_DT_S)
         self._step = k + 1
         self._telemetry = None
+        if self._failures is not None:
+            self._fail_when_due(self._failures)
+        if (k + 1) % _ESC_EVERY == 0 and self.config.esc_telemetry:
+            self._sample_escs(commands)
         self._nav.update(
             phys.position_ned_m, phys.velocity_ned_mps, phys.acceleration_ned_mps2, phys.attitude_q, phys.rate_frd_radps
         )
         self._publish_estimate()
+
+    def _sample_escs(self, commands: list[float]) -> None:
+        """One ESC telemetry sample (every ESC: a DShot telemetry frame) for the autopilot."""
+        stopped = self._autopilot.stopped_mask
+        to_escs = commands if not stopped else [0.0 if stopped & (1 << i) else c for i, c in enumerate(commands)]
+        motors = self._motors
+        motors.sample(
+            self._step * _STEP_US, ESC_SAMPLE_DT_S, self._physics.rotor_speed_radps, to_escs, self._battery.voltage_v
+        )
+        self._autopilot.set_esc_reports(motors.reports)
+
+    def _fail_when_due(self, schedule: FailureSchedule) -> None:
+        """The scheduled failures due now (measured from the first arming), each once."""
+        if self._first_arm_us is None:
+            return
+        now_us = self._step * _STEP_US
+        for failure in schedule.take_due(now_us - self._first_arm_us):
+            index = failure.motor - 1
+            self._motors.fail(index, failure.kind)
+            self._physics.set_rotor_failed(index, True)
+            self._log_lines.append(
+                f"sim: motor {failure.motor} {_FAILURE_WORDS[failure.kind]} (kind {failure.kind.value}) "
+                f"at t={now_us / 1e6:.3f} s, {(now_us - self._first_arm_us) / 1e6:.3f} s after arming"
+            )
+
+    def pop_log_lines(self) -> list[str]:
+        """Lines for the vehicle's log since the last call (a scheduled failure that happened)."""
+        out, self._log_lines = self._log_lines, []
+        return out
 
     def _publish_estimate(self) -> None:
         nav = self._nav
@@ -187,7 +244,10 @@ class Vehicle:
     def arm(self, forced: bool = False) -> CommandResult:
         """MAV_CMD_COMPONENT_ARM_DISARM p1=1 (checks: estimate valid, landed, mode can run)."""
         self._telemetry = None
-        return self._autopilot.commander.arm(forced)
+        result = self._autopilot.commander.arm(forced)
+        if result == CommandResult.ACCEPTED and self._first_arm_us is None:
+            self._first_arm_us = self.time_us  # scheduled failures count from here
+        return result
 
     def disarm(self, forced: bool = False) -> CommandResult:
         """MAV_CMD_COMPONENT_ARM_DISARM p1=0; in the air only if forced."""
@@ -219,7 +279,8 @@ class Vehicle:
         FAILURE_TYPE_OK restores it; instance 1-6, 0 = all.
 
         DENIED when SYS_FAILURE_EN is 0 or the instance is out of range; UNSUPPORTED for other
-        units or types. A stopped rotor gives zero thrust and torque; the allocation is unchanged.
+        units or types. A stopped rotor gives zero thrust and torque; the allocation is unchanged,
+        and the failure detector does not see the stop (PX4: the output is stopped on purpose).
         """
         report = self._autopilot.report
         if int(self.params.get("SYS_FAILURE_EN")) == 0:
@@ -232,8 +293,12 @@ class Vehicle:
         self._telemetry = None
         indices = range(ROTOR_COUNT) if instance == 0 else (instance - 1,)
         failed = failure_type == mavlink.FAILURE_TYPE_OFF
+        ap = self._autopilot
         for i in indices:
-            self._physics.set_rotor_failed(i, failed)
+            # PX4's failure injector stops the output (motor_stop_mask): the motor's ESC is told
+            # to stop, the failure detector sees NaN. A motor broken for real stays broken.
+            ap.injected_stop_mask = ap.injected_stop_mask | (1 << i) if failed else ap.injected_stop_mask & ~(1 << i)
+            self._physics.set_rotor_failed(i, failed or self._motors.kinds[i] is not None)
         which = "all motors" if instance == 0 else f"motor {instance}"
         report.text(mavlink.MAV_SEVERITY_INFO, f"Failure injected: {which} {'off' if failed else 'ok'}")
         return CommandResult.ACCEPTED
@@ -255,6 +320,10 @@ class Vehicle:
         """(MAV_SEVERITY, text) since the last call."""
         return self._autopilot.report.pop_texts()
 
+    def pop_events(self) -> list[Event]:
+        """The PX4 events the autopilot emitted since the last call (:mod:`sim.autopilot.events`)."""
+        return self._autopilot.report.pop_events()
+
     def telemetry(self) -> Telemetry:
         """A snapshot of the vehicle's state (estimate, truth, setpoints, motors, battery).
 
@@ -267,12 +336,17 @@ class Vehicle:
         pos = nav.position_ned_m
         lat = cfg.home_lat_deg + math.degrees(pos[0] / EARTH_RADIUS_M)
         lon = cfg.home_lon_deg + math.degrees(pos[1] / (EARTH_RADIUS_M * self._cos_home_lat))
-        failed = phys.rotor_failed
-        if True in failed:
-            outputs = tuple([0.0 if f else c for c, f in zip(ap.motor_commands, failed, strict=True)])
+        stopped = ap.stopped_mask
+        if commander.motors_cut:
+            outputs: tuple[float, ...] = (0.0,) * ROTOR_COUNT
+        elif stopped:
+            outputs = tuple([0.0 if stopped & (1 << i) else c for i, c in enumerate(ap.motor_commands)])
         else:
             outputs = tuple(ap.motor_commands)
-        if commander.failsafe:
+        health = commander.health
+        if commander.terminated:
+            status = mavlink.MAV_STATE_FLIGHT_TERMINATION
+        elif commander.failsafe:
             status = mavlink.MAV_STATE_CRITICAL
         elif commander.armed:
             status = mavlink.MAV_STATE_ACTIVE
@@ -302,7 +376,7 @@ class Vehicle:
             home_lon_deg=cfg.home_lon_deg,
             home_alt_m=cfg.home_alt_m,
             motor_outputs=outputs,
-            motor_failed=failed,
+            motor_failed=phys.rotor_failed,
             battery_voltage_v=self._battery.voltage_v,
             battery_remaining_pct=100.0 * self._battery.remaining,
             battery_current_a=self._battery.current_a,
@@ -317,5 +391,10 @@ class Vehicle:
             and ap.offboard.kind is OffboardKind.BODY_RATES,
             hover_thrust_estimate=ap.hover_thrust_estimator.hover_thrust,
             hover_thrust_estimate_valid=ap.hover_thrust_estimator.valid,
+            esc_reports=self._motors.reports if cfg.esc_telemetry else None,
+            esc_counter=self._motors.counter,
+            motors_present=bool(health.present & MOTORS_ESCS),
+            motors_healthy=not health.error & MOTORS_ESCS,
+            health_blocks_arming=health.arming_blocked != 0,
         )
         return self._telemetry

@@ -12,7 +12,8 @@ import math
 
 import pytest
 
-from sim.autopilot.land_detector import Hysteresis, LandDetector, LandDetectorParams
+from sim.autopilot.hysteresis import Hysteresis
+from sim.autopilot.land_detector import LandDetector, LandDetectorParams
 from sim.autopilot.modes import CommandResult, FlightMode, LandedState
 from sim.autopilot.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sim.mavlink.setpoints import position_target_local_ned

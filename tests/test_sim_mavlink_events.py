@@ -1,11 +1,14 @@
-"""The MAVLink messages pymavlink's dialect lacks (sim/mavlink/extra_messages.py)."""
+"""The MAVLink messages pymavlink's dialect lacks (sim/mavlink/extra_messages.py) and the events
+protocol's numbering and buffer (sim/mavlink/events.py)."""
 
 from __future__ import annotations
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
+from sim.autopilot.events import Event
 from sim.mavlink import extra_messages
+from sim.mavlink.events import INITIAL_SEQUENCE, EventBuffer, current_sequence_values
 from sim.mavlink.extra_messages import SPECS, Field, MessageSpec, decode_frame, pack_frame
 from sim.mavlink.framing import pack_unsigned
 
@@ -100,3 +103,29 @@ def test_signed_frames_are_signed_and_checked():
     )
     with pytest.raises(mavlink.MAVError, match="Invalid signature"):
         decode_frame(receiver, unsigned)
+
+
+def event(n: int) -> Event:
+    return Event(0x010A2B6F, 0x22, bytes([n]), n)
+
+
+def test_events_are_numbered_from_px4s_initial_sequence_and_wrap():
+    buffer = EventBuffer()
+    assert buffer.latest_sequence == INITIAL_SEQUENCE == 65525 and len(buffer) == 0
+    assert current_sequence_values(buffer) == {"sequence": 65525, "flags": 1}  # nothing sent yet: RESET
+    numbers = [buffer.insert(event(n)).sequence for n in range(15)]
+    assert numbers[:3] == [65526, 65527, 65528] and numbers[9] == 65535 and numbers[10] == 0
+    assert buffer.get(65530).event == event(4)
+    assert current_sequence_values(buffer) == {"sequence": 4, "flags": 0}
+
+
+def test_the_buffer_keeps_the_last_20_and_names_the_oldest_after_a_gone_one():
+    buffer = EventBuffer()
+    for n in range(30):
+        buffer.insert(event(n))  # 65526 .. 19
+    assert len(buffer) == 20 and buffer.get(65535) is None and buffer.get(0) is not None
+    # As PX4's get_oldest_sequence_after: the held number that comes first after the one asked for.
+    assert buffer.oldest_after(65535) == 0
+    assert buffer.oldest_after(5) == 6
+    assert buffer.oldest_after(19) == 0  # nothing after the latest: wraps to the oldest held
+    assert EventBuffer().oldest_after(3) == INITIAL_SEQUENCE  # nothing held: the latest number

@@ -143,7 +143,7 @@ STEP_US = 2000
 
 def test_every_default_stream_has_a_builder():
     defaults = set(streams.ONBOARD_RATES_HZ) | set(streams.GCS_RATES_HZ)
-    assert defaults <= messages.STREAMABLE_IDS <= set(messages.BUILDERS)
+    assert defaults <= messages.STREAMABLE_IDS <= set(messages.BUILDERS) | set(messages.EXTRA_BUILDERS)
     assert ACTUATOR_OUTPUT_STATUS in messages.STREAMABLE_IDS  # on request (SET_MESSAGE_INTERVAL) only
     assert mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION in set(messages.BUILDERS) - messages.STREAMABLE_IDS
 

@@ -220,6 +220,11 @@ def test_any_sequence_of_inputs_keeps_the_state_finite(script):
         assert t.true_position_ned_m[2] <= 0.0
 
 
+#: The telemetry fields the digests were recorded with; fields added since (the ESC telemetry and
+#: the motors' health) are pinned by their own tests (tests/test_sim_motors.py, test_sim_health.py).
+DIGEST_FIELDS = Telemetry._fields[: Telemetry._fields.index("hover_thrust_estimate_valid") + 1]
+
+
 def _digest(value) -> str:
     """An exact text form of a telemetry value: floats as hex, so one bit of difference shows."""
     if isinstance(value, float):
@@ -239,7 +244,7 @@ def _golden_flight(config: VehicleConfig) -> str:
     """
     v = Vehicle(config)
     h = hashlib.sha256()
-    fields = Telemetry._fields
+    fields = DIGEST_FIELDS
     for k in range(9000):
         if k == 600:
             v.arm()

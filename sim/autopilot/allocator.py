@@ -49,20 +49,43 @@ class Allocator:
     def __init__(self, params: AirframeParams, desaturate: bool = True) -> None:
         self.desaturate = desaturate
         mix = normalised_mix(params)
-        self._thrust = tuple(float(v) for v in mix[:, 0])
-        self._roll = tuple(float(v) for v in mix[:, 1])
-        self._pitch = tuple(float(v) for v in mix[:, 2])
-        self._yaw = tuple(float(v) for v in mix[:, 3])
-        self._rows_tpy = tuple(zip(self._thrust, self._roll, self._pitch, self._yaw, strict=True))
-        # Effectiveness (pseudo-inverse of the mix): what torque a command vector delivers.
-        eff = np.linalg.pinv(mix)
-        self._eff_torque = tuple(tuple(float(v) for v in eff[k]) for k in (1, 2, 3))
-        self._eff_thrust = tuple(float(v) for v in eff[0])
+        # Effectiveness (pseudo-inverse of the mix): what thrust and torque a command vector delivers.
+        self._mix = mix
+        self._effectiveness = np.linalg.pinv(mix)
+        #: Motors taken out of the allocation (bit n = motor n+1; PX4 CA_FAILURE_MODE 1).
+        self.removed_mask = 0
+        self._set_mix(mix, self._effectiveness)
         self.commands = [0.0] * ROTOR_COUNT
         #: The collective thrust the commands produce (PX4: setpoint minus ``unallocated_thrust``).
         self.allocated_thrust = 0.0
         self.saturation_positive = (False, False, False)
         self.saturation_negative = (False, False, False)
+
+    def _set_mix(self, mix: np.ndarray, effectiveness: np.ndarray) -> None:
+        self._thrust = tuple(float(v) for v in mix[:, 0])
+        self._roll = tuple(float(v) for v in mix[:, 1])
+        self._pitch = tuple(float(v) for v in mix[:, 2])
+        self._yaw = tuple(float(v) for v in mix[:, 3])
+        self._rows_tpy = tuple(zip(self._thrust, self._roll, self._pitch, self._yaw, strict=True))
+        self._eff_torque = tuple(tuple(float(v) for v in effectiveness[k]) for k in (1, 2, 3))
+        self._eff_thrust = tuple(float(v) for v in effectiveness[0])
+
+    def remove_motor(self, index: int) -> None:
+        """Take motor ``index`` (0-based) out of the allocation, as PX4's ControlAllocator does for
+        CA_FAILURE_MODE 1 (``check_for_motor_failures``): its effectiveness column is zeroed and the
+        pseudo-inverse computed again, keeping the normalisation of the full vehicle (PX4 does not
+        rescale after an actuator failure); the motor is then commanded 0."""
+        effectiveness = self._effectiveness.copy()
+        effectiveness[:, index] = 0.0
+        mix = np.linalg.pinv(effectiveness)
+        mix[np.abs(mix) < 1e-3] = 0.0  # PX4 normalizeControlAllocationMatrix: small elements to 0
+        self.removed_mask |= 1 << index
+        self._set_mix(mix, effectiveness)
+
+    def restore_motors(self) -> None:
+        """Every motor back in the allocation ("Restoring all motors")."""
+        self.removed_mask = 0
+        self._set_mix(self._mix, self._effectiveness)
 
     def update(self, thrust: float, torque: Vec3) -> list[float]:
         """Allocate; returns (and keeps in ``commands``) the six motor commands, clipped to 0..1."""

@@ -19,6 +19,7 @@ import math
 from sim.autopilot.allocator import Allocator
 from sim.autopilot.attitude_control import AttitudeControl, AttitudeGains, RateControl, RateGains
 from sim.autopilot.commander import Commander
+from sim.autopilot.failure_detector import FailureDetectorParams, MotorFailureDetector
 from sim.autopilot.hover_thrust_estimator import HoverThrustEstimator, HoverThrustParams
 from sim.autopilot.land_detector import LandDetectorParams, z_vel_max_limit_mps
 from sim.autopilot.modes import LandedState
@@ -29,6 +30,7 @@ from sim.autopilot.position_control import PositionControl, PositionGains
 from sim.autopilot.setpoints import OffboardSetpoint
 from sim.autopilot.state import Estimate, Report
 from sim.physics.airframe import ROTOR_COUNT, AirframeParams
+from sim.physics.motors import EscReport
 from sim.physics.rotation import Quat, Vec3
 
 DGYRO_CUTOFF_HZ = 30.0  # PX4 IMU_DGYRO_CUTOFF: low-pass of the differenced gyro for the rate D term
@@ -36,6 +38,8 @@ ATTITUDE_RATE_HZ = 250.0
 NAVIGATOR_RATE_HZ = 100.0  # navigator and position controller
 COMMANDER_RATE_HZ = 50.0  # land detector, auto-disarm, offboard-loss check
 _ON_GROUND = LandedState.ON_GROUND
+_NAN = math.nan
+_STOPPED = [0.0] * ROTOR_COUNT  # every output at its disarmed value (flight termination)
 
 
 class Autopilot:
@@ -67,6 +71,13 @@ class Autopilot:
         self.offboard = Offboard()
         self.navigator = Navigator(params, self.estimate, self.offboard, self.report, self._pos)
         self.commander = Commander(params, self.estimate, self.offboard, self.navigator, self.report, self._on_arming)
+        #: PX4's actuator failure detector, fed by :meth:`set_esc_reports`.
+        self.failure_detector = MotorFailureDetector()
+        #: Motors the autopilot stops on purpose (bit n = motor n+1): MAV_CMD_INJECT_FAILURE motor
+        #: OFF (PX4's ``motor_stop_mask``) and motors the allocator removed (CA_FAILURE_MODE 1).
+        self.injected_stop_mask = 0
+        self._esc_reports: tuple[EscReport, ...] | None = None
+        self._esc_reports_new = False
         self._params_revision = -1
         self._apply_params()
         self._step = 0
@@ -98,6 +109,24 @@ class Autopilot:
         """An offboard setpoint: proof of life always, flown only in OFFBOARD (PX4 semantics)."""
         self.offboard.set(setpoint, self._time_us)
 
+    def set_esc_reports(self, reports: tuple[EscReport, ...]) -> None:
+        """A new ESC telemetry sample (PX4 ``esc_status``), in motor order; the failure detector and
+        the health checks take it at the next commander tick. Never called without ESC telemetry."""
+        self._esc_reports = reports
+        self._esc_reports_new = True
+
+    @property
+    def stopped_mask(self) -> int:
+        """Motors whose output is stopped (PX4 NaN in ``actuator_motors``): injected or removed."""
+        return self.injected_stop_mask | self._allocator.removed_mask
+
+    def detector_commands(self) -> list[float]:
+        """PX4's ``actuator_motors.control``: the allocator's outputs, NaN for a stopped motor."""
+        stopped = self.stopped_mask
+        if not stopped:
+            return self.motor_commands
+        return [_NAN if stopped & (1 << i) else c for i, c in enumerate(self.motor_commands)]
+
     # -- the loops ---------------------------------------------------------------------------------
     def update(self, time_us: int) -> list[float]:
         """Run every loop due at ``time_us``; returns the motor commands for the next physics step."""
@@ -108,7 +137,9 @@ class Autopilot:
         self._step = step + 1
         if step % self._commander_every == 0:
             self._apply_params()
+            self._detect_motor_failures(time_us)
             commander.update()
+            self._handle_motor_failures()
         if step % self._navigator_every == 0:
             self._estimate_hover_thrust(time_us)
             next_mode = navigator.update(
@@ -143,7 +174,35 @@ class Autopilot:
         rate_control.set_saturation(alloc.saturation_positive, alloc.saturation_negative)
         torque = rate_control.update(rate, ang_acc, self._dt_s, commander.landed_state is _ON_GROUND)
         commands = self.motor_commands = alloc.update(navigator.thrust_sp, torque)
+        if commander.motors_cut:
+            return _STOPPED  # flight termination: every output at its disarmed value
         return commands
+
+    def _detect_motor_failures(self, time_us: int) -> None:
+        """The failure detector on a new ESC sample (PX4 runs it in Commander on each new
+        ``esc_status``), and its flag and the reports for the commander's checks."""
+        commander = self.commander
+        reports = self._esc_reports
+        if self._esc_reports_new and reports is not None:
+            self._esc_reports_new = False
+            self.failure_detector.update(time_us, commander.armed, reports, self.detector_commands())
+        commander.motor_failure = self.failure_detector.motor_failure
+        commander.esc_reports = reports
+
+    def _handle_motor_failures(self) -> None:
+        """PX4 ControlAllocator ``check_for_motor_failures``: with CA_FAILURE_MODE 1 the first motor
+        the detector flags, alone, is taken out of the allocation; all come back when the flag
+        clears (at disarm)."""
+        alloc = self._allocator
+        detector = self.failure_detector
+        if int(self.params.get("CA_FAILURE_MODE")) <= 0:
+            return
+        if detector.motor_failure:
+            mask = detector.mask
+            if alloc.removed_mask == 0 and mask != 0 and mask & (mask - 1) == 0:
+                alloc.remove_motor(mask.bit_length() - 1)
+        elif alloc.removed_mask:
+            alloc.restore_motors()
 
     def _estimate_hover_thrust(self, time_us: int) -> None:
         """One step of the hover-thrust estimator; a valid estimate goes to the position
@@ -196,6 +255,14 @@ class Autopilot:
             )
         )
         self._allocator.desaturate = int(g("CA_METHOD")) != 0
+        self.failure_detector.params = FailureDetectorParams(
+            int(g("FD_ACT_EN")) != 0,
+            g("FD_ACT_MOT_THR"),
+            g("FD_ACT_MOT_C2T"),
+            int(g("FD_ACT_MOT_TOUT")),
+            g("FD_ACT_LOW_OFF"),
+            g("FD_ACT_HIGH_OFF"),
+        )
         self._att.set_gains(
             AttitudeGains(
                 g("MC_ROLL_P"),

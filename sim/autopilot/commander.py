@@ -10,7 +10,9 @@ until the user selects a mode again (or disarms). The landed state comes from th
 (:mod:`~sim.autopilot.land_detector`, PX4's ``MulticopterLandDetector.cpp``), reported armed as
 "Landing detected" / "Takeoff detected" (``Commander::landDetectorUpdate``); auto-disarm is
 COM_DISARM_LAND after a flight ("Disarmed by landing") and COM_DISARM_PRFLT if the vehicle never
-took off (``Commander::handleAutoDisarm``).
+took off (``Commander::handleAutoDisarm``). The health checks (:mod:`~sim.autopilot.health`) run
+here too, and the actuator-failure failsafe (:mod:`~sim.autopilot.failsafe`) acts on the failure
+detector's flag, which the autopilot sets in :attr:`Commander.motor_failure` before each update.
 """
 
 from __future__ import annotations
@@ -20,12 +22,17 @@ from collections.abc import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sim.autopilot import events
+from sim.autopilot.events import FailsafeAction, Log
+from sim.autopilot.failsafe import CBRK_FLIGHTTERM_KEY, MODE_OF_ACTION, ActuatorFailsafe, Step
+from sim.autopilot.health import HealthChecks
 from sim.autopilot.land_detector import LandDetector, LandDetectorParams
 from sim.autopilot.modes import CommandResult, FlightMode, LandedState
 from sim.autopilot.navigator import Navigator
 from sim.autopilot.offboard import Offboard
 from sim.autopilot.params import Parameters
 from sim.autopilot.state import Estimate, Report
+from sim.physics.motors import EscReport
 
 #: Modes that need a valid local position estimate.
 _POSITION_MODES = frozenset(
@@ -49,6 +56,8 @@ _OFFBOARD_LOSS_MODES = {
 }
 _CRITICAL = mavlink.MAV_SEVERITY_CRITICAL
 _INFO = mavlink.MAV_SEVERITY_INFO
+_FAILSAFE_LEVELS = events.log_levels(Log.CRITICAL, Log.WARNING)  # framework.cpp notifyUser
+_WARNING_LEVELS = events.log_levels(Log.WARNING)
 
 
 class Commander:
@@ -87,6 +96,17 @@ class Commander:
         self._arm_time_us = 0
         self._landed_since_us: int | None = 0
         self._has_flown = False
+        #: PX4's health and arming checks for the motors and ESCs.
+        self.health = HealthChecks(report)
+        #: Inputs the autopilot sets before each update: the failure detector's motor flag and the
+        #: ESCs' latest reports (None: the vehicle has no ESC telemetry).
+        self.motor_failure = False
+        self.esc_reports: tuple[EscReport, ...] | None = None
+        #: Flight termination (COM_ACT_FAIL_ACT 4) until disarm; ``motors_cut``: its outputs are off.
+        self.terminated = False
+        self.motors_cut = False
+        self._motor_failure_handled = False
+        self._actuator_failsafe = ActuatorFailsafe()
 
     @property
     def landed(self) -> bool:
@@ -119,7 +139,17 @@ class Commander:
             return "no valid position estimate"
         if not self.landed:
             return "vehicle not landed"
+        if self.health.arming_blocked:
+            return "Resolve system health failures first"
         return self._can_run(self.nav_mode)
+
+    def can_run_modes(self) -> int:
+        """The modes that can run now as PX4's ``navigation_mode_group_t`` bits (1 << nav_state)."""
+        mask = 0
+        for mode in self._supported_modes:
+            if mode.nav_state >= 0 and self._can_run(mode) is None:
+                mask |= 1 << mode.nav_state
+        return mask
 
     # -- commands ----------------------------------------------------------------------------------
     def arm(self, forced: bool = False) -> CommandResult:
@@ -127,6 +157,7 @@ class Commander:
         del forced  # PX4: arming from MAVLink runs every check, forced or not
         if self.armed:
             return CommandResult.ACCEPTED
+        self._run_health_checks(force=True)  # PX4 reports the checks on an arming request
         reason = self.arming_check()
         if reason is not None:
             self._report.text(_CRITICAL, f"Arming denied: {reason}")
@@ -185,6 +216,7 @@ class Commander:
                 return CommandResult.TEMPORARILY_REJECTED
         self.user_mode = mode
         self.failsafe = False
+        self._actuator_failsafe.cancel()  # a mode the user selects takes over from the failsafe
         if mode == FlightMode.AUTO_TAKEOFF:
             if takeoff_alt_m is None or not math.isfinite(takeoff_alt_m):
                 takeoff_alt_m = self._params.get("MIS_TAKEOFF_ALT")
@@ -198,6 +230,8 @@ class Commander:
     def _disarm(self, text: str) -> None:
         self.armed = False
         self.failsafe = False
+        self.terminated = self.motors_cut = False
+        self._actuator_failsafe.cancel()
         self.nav_mode = self.user_mode
         self._report.text(_INFO, text)
         self._report.changed()
@@ -233,13 +267,66 @@ class Commander:
                 self._has_flown = True
             self.landed_state = state
             self._report.changed()
+        self._run_health_checks(force=False)
         if not self.armed:
+            self._motor_failure_handled = False
             return
         if self._auto_disarm_due(t_us):
             self._disarm("Disarmed by landing" if self._has_flown else "Disarmed by auto preflight disarming")
             return
+        if self.motor_failure and not self._motor_failure_handled:
+            self._motor_failure_handled = True
+            self._apply_failsafe(
+                self._actuator_failsafe.on_motor_failure(
+                    t_us, int(self._params.get("COM_ACT_FAIL_ACT")), self._params.get("COM_FAIL_ACT_T")
+                )
+            )
+        step = self._actuator_failsafe.update(t_us)
+        if step is not None:
+            self._apply_failsafe(step)
         if self.nav_mode == FlightMode.OFFBOARD and not self.offboard_signal_fresh():
             self._offboard_lost()
+
+    def _run_health_checks(self, force: bool) -> None:
+        """PX4's health checks (every 100 ms, on a change of the motor flag, or now when forced)."""
+        if not (force or self.health.due(self.time_us, self.motor_failure)):
+            return
+        self.health.run(
+            self.time_us,
+            self.armed,
+            self.can_run_modes(),
+            self.esc_reports,
+            self.motor_failure,
+            int(self._params.get("COM_ARM_CHK_ESCS")) != 0,
+            force,
+        )
+
+    def _apply_failsafe(self, step: Step) -> None:
+        """Carry out an actuator-failure failsafe step (framework.cpp ``notifyUser``: the event of the
+        user's mode and the action, and its STATUSTEXT)."""
+        report = self._report
+        user_mode = self.user_mode.custom_mode
+        time_ms = self.time_us // 1000
+        if step.action is FailsafeAction.WARN:
+            report.event(events.FAILSAFE_WARN, _WARNING_LEVELS, events.failsafe_arguments(user_mode), time_ms)
+            return
+        if step.hold_s is not None:
+            arguments = events.failsafe_arguments(user_mode, step.action, step.hold_s)
+            report.event(events.FAILSAFE_HOLD, _FAILSAFE_LEVELS, arguments, time_ms)
+            report.text(_CRITICAL, f"Failsafe activated: entering Hold for {step.hold_s} seconds\t")
+            mode: FlightMode | None = FlightMode.AUTO_LOITER
+        else:
+            report.event(events.FAILSAFE, _FAILSAFE_LEVELS, events.failsafe_arguments(user_mode, step.action), time_ms)
+            report.text(_CRITICAL, "Failsafe activated\t")
+            mode = MODE_OF_ACTION.get(step.action)
+        self.failsafe = True
+        if step.action is FailsafeAction.TERMINATE:
+            self.terminated = True
+            self.motors_cut = int(self._params.get("CBRK_FLIGHTTERM")) != CBRK_FLIGHTTERM_KEY
+        elif mode is not None and mode != self.nav_mode:
+            self.nav_mode = mode
+            self._navigator.enter(mode, self.armed)
+        self._report.changed()
 
     def _auto_disarm_due(self, t_us: int) -> bool:
         """COM_DISARM_LAND after a flight, COM_DISARM_PRFLT after arming if it never took off."""

@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sim.autopilot.hysteresis import Hysteresis
 from sim.physics.airframe import GRAVITY_MPS2
 from sim.physics.rotation import Vec3
 
@@ -65,34 +66,6 @@ def z_vel_max_limit_mps(land_speed_mps: float, crawl_speed_mps: float) -> float:
     """PX4's upper bound on LNDMC_Z_VEL_MAX (``_update_params``): min(MPC_LAND_CRWL,
     MPC_LAND_SPEED) / 1.2, so that a landing descent is always seen as one."""
     return min(crawl_speed_mps, land_speed_mps) / 1.2
-
-
-class Hysteresis:
-    """PX4 ``systemlib::Hysteresis``: a boolean that takes a requested new value only after the
-    request has held for the time set for leaving the current value (0: at once)."""
-
-    __slots__ = ("_changed_at_us", "_requested", "_time_from_false_us", "_time_from_true_us", "state")
-
-    def __init__(self, initial: bool, time_from_false_us: int = 0, time_from_true_us: int = 0) -> None:
-        self.state = initial
-        self._requested = initial
-        self._changed_at_us = 0
-        self._time_from_false_us = time_from_false_us
-        self._time_from_true_us = time_from_true_us
-
-    def set_state_and_update(self, new_state: bool, now_us: int) -> bool:
-        """Request ``new_state`` at ``now_us``; returns the (possibly unchanged) state."""
-        if new_state != self.state:
-            if new_state != self._requested:
-                self._requested = new_state
-                self._changed_at_us = now_us
-        else:
-            self._requested = self.state
-        if self._requested != self.state:
-            hold_us = self._time_from_true_us if self.state else self._time_from_false_us
-            if now_us >= self._changed_at_us + hold_us:
-                self.state = self._requested
-        return self.state
 
 
 class LandDetector:

@@ -48,6 +48,12 @@ class FlightMode(enum.Enum):
         """PX4's display name (``OFFBOARD``, ``AUTO.LAND``, ...)."""
         return self.name.replace("AUTO_", "AUTO.")
 
+    @property
+    def nav_state(self) -> int:
+        """PX4's ``vehicle_status.nav_state`` flying this mode; bit ``1 << nav_state`` is its
+        ``navigation_mode_group_t`` in the health events (-1: AUTO.READY, which has none)."""
+        return _NAV_STATE.get(self, -1)
+
     @classmethod
     def from_main_sub(cls, main: int, sub: int) -> FlightMode | None:
         """The mode of a (main, sub) pair; AUTO with sub 0 is MISSION as in PX4; None if unknown."""
@@ -60,6 +66,19 @@ class FlightMode(enum.Enum):
 
 
 _MODE_OF_MAIN_SUB = {mode.value: mode for mode in FlightMode}
+# vehicle_status NAVIGATION_STATE_* (msg/VehicleStatus.msg).
+_NAV_STATE = {
+    FlightMode.MANUAL: 0,
+    FlightMode.ALTCTL: 1,
+    FlightMode.POSCTL: 2,
+    FlightMode.AUTO_MISSION: 3,
+    FlightMode.AUTO_LOITER: 4,
+    FlightMode.AUTO_RTL: 5,
+    FlightMode.OFFBOARD: 14,
+    FlightMode.STABILIZED: 15,
+    FlightMode.AUTO_TAKEOFF: 17,
+    FlightMode.AUTO_LAND: 18,
+}
 
 
 class CommandResult(enum.IntEnum):

@@ -2,7 +2,9 @@
 
 Defaults are PX4's (``multicopter_position_control_*_params``, ``mc_att_control_params.c``,
 ``mc_rate_control_params.c``, ``commander_params.yaml``, ``land_detector_params_mc.c``,
-``mavlink_params.c``, ``control_allocator/module.yaml``, ``system_params.c``) except what an
+``mavlink_params.c``, ``control_allocator/module.yaml``, ``system_params.c``,
+``failure_detector_params.c``, ``circuit_breaker_params.c``; the failure detector's and the
+failsafe's as the PX4 build of 2026-03 reports them, docs/px4.md) except what an
 airframe file sets, as PX4's airframes do (MAV_TYPE = 13 hexarotor, CA_ROTOR_COUNT = 6, and
 MPC_THR_HOVER = this vehicle's real hover thrust, which the vehicle sets at boot: PX4's default 0.5
 belongs to no vehicle), and SYS_FAILURE_EN = 1 as PX4 SITL's rcS sets it. The paper's own settings
@@ -39,7 +41,22 @@ _DEFINITIONS: dict[str, _Definition] = {
     "CA_ROTOR_COUNT": _Definition(6, True, "number of rotors (the airframe's; PX4's default is 0)", 0, 12),
     "SYS_FAILURE_EN": _Definition(1, True, "allow MAV_CMD_INJECT_FAILURE (1 as PX4 SITL; PX4's default is 0)", 0, 1),
     "CA_FAILURE_MODE": _Definition(
-        0, True, "PX4 allocator failure handling; this vehicle stops a motor whatever it says, never remaps", 0, 1
+        0,
+        True,
+        "allocator on a detected motor failure: 0 ignore, 1 remove the first failed motor from the allocation "
+        "(an injected stop stops the motor whatever it says)",
+        0,
+        1,
+    ),
+    # PX4's actuator failure detector of 2026-03 (failure_detector_params.c; FD_ACT_EN needs a reboot on PX4).
+    "FD_ACT_EN": _Definition(0, True, "actuator failure detection on ESC current (0 off, 1 on)", 0, 1),
+    "FD_ACT_MOT_THR": _Definition(0.2, False, "undercurrent check only above this motor command, normalised", 0.0, 1.0),
+    "FD_ACT_MOT_C2T": _Definition(35.0, False, "expected ESC current at full command, A (PX4's unit: A/%)", 0.0, 50.0),
+    "FD_ACT_MOT_TOUT": _Definition(1000, True, "time a current limit must be exceeded to count, ms", 10, 10000),
+    "FD_ACT_LOW_OFF": _Definition(10.0, False, "undercurrent limit below FD_ACT_MOT_C2T x command, A", 0.0, 30.0),
+    "FD_ACT_HIGH_OFF": _Definition(10.0, False, "overcurrent limit above FD_ACT_MOT_C2T x command, A", 0.0, 30.0),
+    "CBRK_FLIGHTTERM": _Definition(
+        121212, True, "circuit breaker: 121212 keeps the motors running on flight termination", 0, 121212
     ),
     "CA_METHOD": _Definition(
         2,
@@ -53,6 +70,11 @@ _DEFINITIONS: dict[str, _Definition] = {
         True,
         "offboard loss action: 0 Position 1 Altitude 2 Stabilized 3 Return 4 Land 5 Hold 6 Terminate 7 Disarm",
     ),
+    "COM_ACT_FAIL_ACT": _Definition(
+        0, True, "actuator failure action: 0 warn, 1 Hold, 2 Land, 3 Return, 4 terminate (PX4's @max is 3)", 0, 3
+    ),
+    "COM_FAIL_ACT_T": _Definition(5.0, False, "Hold before a Land or Return failsafe, s (0 off)", 0.0, 25.0),
+    "COM_ARM_CHK_ESCS": _Definition(0, True, "ESC checks: offline ESCs and missing telemetry block arming (0/1)", 0, 1),
     "COM_DISARM_LAND": _Definition(2.0, False, "auto-disarm after landing, s (<= 0 off)"),
     "COM_DISARM_PRFLT": _Definition(10.0, False, "auto-disarm if no takeoff after arming, s (<= 0 off)"),
     "MIS_TAKEOFF_ALT": _Definition(2.5, False, "takeoff altitude above home, m"),

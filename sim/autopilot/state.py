@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from sim.autopilot.events import Event
 from sim.physics.rotation import Quat, Vec3
 
 
@@ -30,18 +31,29 @@ class Estimate:
 
 @dataclass(slots=True)
 class Report:
-    """Status texts for the ground station and a revision that counts state changes.
+    """Status texts and events for the ground station and a revision that counts state changes.
 
-    ``texts``: (MAV_SEVERITY, text) not yet taken by :meth:`pop_texts`; ``revision`` increments on
-    every change of arming, mode or landed state (the endpoint sends a HEARTBEAT at once).
+    ``texts``: (MAV_SEVERITY, text) not yet taken by :meth:`pop_texts`; ``events``: PX4 events not
+    yet taken by :meth:`pop_events`; ``revision`` increments on every change of arming, mode or
+    landed state (the endpoint sends a HEARTBEAT at once).
     """
 
     texts: list[tuple[int, str]] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
     revision: int = 0
 
     def text(self, severity: int, text: str) -> None:
         """Queue a STATUSTEXT of MAV_SEVERITY ``severity``."""
         self.texts.append((severity, text))
+
+    def event(self, event_id: int, log_levels: int, arguments: bytes, time_boot_ms: int) -> None:
+        """Queue a PX4 event (:mod:`sim.autopilot.events`)."""
+        self.events.append(Event(event_id, log_levels, arguments, time_boot_ms))
+
+    def pop_events(self) -> list[Event]:
+        """The events queued since the last call, oldest first."""
+        out, self.events = self.events, []
+        return out
 
     def changed(self) -> None:
         """Arming, mode or landed state changed."""

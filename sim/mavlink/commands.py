@@ -136,10 +136,8 @@ def _get_home_position(ctx: Context, link: Link, p: CommandParams) -> CommandRes
 def _send_once(ctx: Context, link: Link, msg_id: int) -> CommandResult:
     """Send one message on request: ACCEPTED, or DENIED if the vehicle cannot produce it
     (``handle_request_message_command``)."""
-    builder = messages.BUILDERS.get(msg_id)
-    if builder is None:
+    if not messages.send(link, msg_id, ctx.vehicle.telemetry(), ctx.vehicle.params):
         return CommandResult.DENIED
-    link.send(builder(link.mav, ctx.vehicle.telemetry(), ctx.vehicle.params))
     return CommandResult.ACCEPTED
 
 

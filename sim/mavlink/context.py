@@ -19,6 +19,7 @@ from sim.mavlink.counters import EndpointCounters
 from sim.mavlink.link import COMPONENT_ID, Link
 
 if TYPE_CHECKING:
+    from sim.mavlink.events import EventBuffer
     from sim.mavlink.link_monitor import LinkMonitor
     from sim.vehicle import Vehicle
 
@@ -27,7 +28,7 @@ class Context:
     """The endpoint's state that handlers read and act on.
 
     ``sysid``: MAV_SYS_ID; ``lockstep_link``: the link whose setpoints drive the lockstep
-    ``clock``; ``monitor``: the ground-station link monitor.
+    ``clock``; ``monitor``: the ground-station link monitor; ``events``: the events sent so far.
     """
 
     # A plain class, not a dataclass: compiled, a dataclass records its fields' classes when this
@@ -40,6 +41,7 @@ class Context:
         clock: Clock,
         lockstep_link: Link,
         monitor: LinkMonitor,
+        events: EventBuffer,
     ) -> None:
         self.vehicle = vehicle
         self.counters = counters
@@ -47,6 +49,7 @@ class Context:
         self.clock = clock
         self.lockstep_link = lockstep_link
         self.monitor = monitor
+        self.events = events
 
     def addressed_to_us(self, target_system: int, target_component: int) -> bool:
         """The setpoint/parameter targeting rule of PX4's receiver: our ids or broadcast 0;

@@ -19,7 +19,18 @@ from typing import TYPE_CHECKING
 from pymavlink.dialects.v20 import common as mavlink
 
 from sim.clock import Clock, Pacing
-from sim.mavlink import commands, ftp, link_monitor, messages, parameters, px4, replies, setpoints
+from sim.mavlink import (
+    commands,
+    events,
+    extra_messages,
+    ftp,
+    link_monitor,
+    messages,
+    parameters,
+    px4,
+    replies,
+    setpoints,
+)
 from sim.mavlink.context import Context, Handler
 from sim.mavlink.counters import EndpointCounters
 from sim.mavlink.link import Link, LinkConfig
@@ -47,6 +58,7 @@ HANDLERS: dict[int, Handler] = {
     **parameters.HANDLERS,
     **replies.HANDLERS,
     **ftp.HANDLERS,
+    **events.HANDLERS,
 }
 
 
@@ -58,7 +70,9 @@ class Endpoint:
     ``sysid``: MAV_SYS_ID; ``signing_key``: 32 bytes to sign and require MAVLink 2 signatures on
     every link, None for none; ``datalink_loss_timeout_s``: vehicle seconds without a GCS
     HEARTBEAT (from any link) after which the ground-station link counts as lost (reported only,
-    as PX4 with its default NAV_DLL_ACT = 0). Raises OSError if a link cannot be opened.
+    as PX4 with its default NAV_DLL_ACT = 0); ``log``: where the vehicle's log lines go (a
+    scheduled failure that happened; the program prints them on stderr). Raises OSError if a
+    link cannot be opened.
     """
 
     def __init__(
@@ -69,8 +83,10 @@ class Endpoint:
         sysid: int,
         signing_key: bytes | None = None,
         datalink_loss_timeout_s: float = DATALINK_LOSS_TIMEOUT_S,
+        log: Callable[[str], None] | None = None,
     ) -> None:
         self.counters = EndpointCounters()
+        self._log = log
         #: The message type and exception of the last handler that raised (for the exit report).
         self.last_handler_error: str | None = None
         self._vehicle = vehicle
@@ -90,7 +106,11 @@ class Endpoint:
             for link_id, link in enumerate(self.links):
                 enable_signing(link.mav, signing_key, link_id, timestamp)
         self._monitor = LinkMonitor(datalink_loss_timeout_s, self.counters)
-        self._context = Context(vehicle, self.counters, sysid, clock, self.links[0], self._monitor)
+        #: The events sent so far (numbered, the last 20 kept for REQUEST_EVENT).
+        self.events = events.EventBuffer()
+        self._context = Context(vehicle, self.counters, sysid, clock, self.links[0], self._monitor, self.events)
+        self._current_sequence_steps = round(events.CURRENT_SEQUENCE_INTERVAL_US / self._step_us)
+        self._next_current_sequence_step = 0
         self._link_of_fd = {link.transport.fileno(): link for link in self.links}
         self._fds = list(self._link_of_fd)
         self._state_revision = vehicle.state_revision
@@ -138,6 +158,7 @@ class Endpoint:
             self._next_statustext_step = step + self._statustext_steps
             self._monitor.check(vehicle.time_us)
             self._send_status_texts()
+            self._send_events(step)
         telemetry = None  # built only when a stream is due (most steps send nothing)
         lockstep_link = self._context.lockstep_link
         for link in self.links:
@@ -146,7 +167,7 @@ class Endpoint:
             if telemetry is None:
                 telemetry = vehicle.telemetry()
             for msg_id in link.schedule.take_due(step):
-                link.send(messages.BUILDERS[msg_id](link.mav, telemetry, vehicle.params))
+                messages.send(link, msg_id, telemetry, vehicle.params)
                 if msg_id == _LOCAL_POSITION_NED and link is lockstep_link:
                     self._clock.on_sample(telemetry.time_us // 1000, time.monotonic())
         # Between two lockstep samples nobody waits for a message before the next sample, so
@@ -176,7 +197,7 @@ class Endpoint:
         """One message of every stream ``link`` carries, from ``telemetry``."""
         params = self._vehicle.params
         for msg_id in link.schedule.streamed_ids():
-            link.send(messages.BUILDERS[msg_id](link.mav, telemetry, params))
+            messages.send(link, msg_id, telemetry, params)
 
     def _heartbeat_now(self, step: int) -> None:
         """An out-of-schedule HEARTBEAT on every link: the state (arming, mode, landed) changed."""
@@ -200,6 +221,23 @@ class Endpoint:
             for link in self.links:
                 for seq, chunk in enumerate(chunks):
                     link.send(link.mav.statustext_encode(severity, chunk, text_id, seq))
+
+    def _send_events(self, step: int) -> None:
+        """The autopilot's new events on every link (numbered here), each link's
+        CURRENT_EVENT_SEQUENCE every 3 s, and the vehicle's log lines."""
+        buffer = self.events
+        for event in self._vehicle.pop_events():
+            values = events.event_values(buffer.insert(event))
+            for link in self.links:
+                link.send_extra(extra_messages.EVENT, values)
+        if step >= self._next_current_sequence_step:
+            self._next_current_sequence_step = step + self._current_sequence_steps
+            values = events.current_sequence_values(buffer)
+            for link in self.links:
+                link.send_extra(extra_messages.CURRENT_EVENT_SEQUENCE, values)
+        if self._log is not None:
+            for line in self._vehicle.pop_log_lines():
+                self._log(line)
 
     def _flush(self, now: Link | None, step: int) -> None:
         """Send what the links have queued: ``now`` at once (the lockstep sample, or the replies to

@@ -15,21 +15,32 @@ from typing import TYPE_CHECKING
 from pymavlink.dialects.v20 import common as mavlink
 
 from sim.autopilot.params import Parameters
-from sim.mavlink import px4
+from sim.mavlink import extra_messages, px4
+from sim.mavlink.extra_messages import MessageSpec
+from sim.mavlink.link import Link
 from sim.physics.airframe import ROTOR_COUNT
+from sim.physics.motors import EscReport
 
 if TYPE_CHECKING:
     from sim.vehicle import Telemetry
 
 Builder = Callable[[mavlink.MAVLink, "Telemetry", Parameters], mavlink.MAVLink_message]
+#: A builder of a message the pymavlink dialect lacks: the (definition, field values) of each
+#: message to send now, as many as the message takes (ESC telemetry: one per four ESCs).
+ExtraBuilder = Callable[["Telemetry"], list[tuple[MessageSpec, dict[str, object]]]]
 
 #: Message id → its builder.
 BUILDERS: dict[int, Builder] = {}
+#: Message id → its builder, for the messages of :mod:`sim.mavlink.extra_messages`.
+EXTRA_BUILDERS: dict[int, ExtraBuilder] = {}
 _ON_REQUEST_ONLY: set[int] = set()
 
 # Motor outputs as PX4 gz SITL's ESC outputs (SIM_GZ_EC_DIS = 0, SIM_GZ_EC_MAX = 1000): command
 # 0..1 → 0..1000 in SERVO_OUTPUT_RAW and ACTUATOR_OUTPUT_STATUS; a stopped or disarmed rotor reads 0.
 MOTOR_OUTPUT_FULL_SCALE = 1000.0
+ESC_BATCH = 4  # ESCs per ESC_STATUS / ESC_INFO
+ESC_FRESH_US = 100_000  # ESC_STATUS.hpp: a report older than this goes out as zeros
+_TERMINATED_BASE_MODE = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 BUILTIN_CUSTOM_VERSION = b"annpdsim"  # AUTOPILOT_VERSION.flight_custom_version (8 bytes)
 _UNKNOWN_COVARIANCE = [math.nan] * 21
 
@@ -53,28 +64,42 @@ def _deg_e7(deg: float) -> int:
 @_builds(mavlink.MAVLINK_MSG_ID_HEARTBEAT)
 def heartbeat(mav: mavlink.MAVLink, t: Telemetry, params: Parameters) -> mavlink.MAVLink_message:
     """PX4 ``streams/HEARTBEAT.hpp``: MAV_TYPE, PX4, base mode from the mode and arming, custom mode."""
+    if t.system_status == mavlink.MAV_STATE_FLIGHT_TERMINATION:
+        base_mode = _TERMINATED_BASE_MODE  # no control mode flag is set in termination (measured: 129)
+    else:
+        base_mode = px4.base_mode(t.mode.main_mode, t.armed, t.offboard_body_rates)
     return mav.heartbeat_encode(
-        int(params.get("MAV_TYPE")),
-        mavlink.MAV_AUTOPILOT_PX4,
-        px4.base_mode(t.mode.main_mode, t.armed, t.offboard_body_rates),
-        t.mode.custom_mode,
-        t.system_status,
+        int(params.get("MAV_TYPE")), mavlink.MAV_AUTOPILOT_PX4, base_mode, t.mode.custom_mode, t.system_status
     )
 
 
 @_builds(mavlink.MAVLINK_MSG_ID_SYS_STATUS)
 def sys_status(mav: mavlink.MAVLink, t: Telemetry, params: Parameters) -> mavlink.MAVLink_message:
-    """PX4 ``streams/SYS_STATUS.hpp``: sensors present/enabled/healthy and the battery."""
+    """PX4 ``streams/SYS_STATUS.hpp``: sensors present/enabled/healthy and the battery.
+
+    MOTOR_OUTPUTS is the motors/ESCs health component (``fillOutComponent``): present (and
+    enabled) while ESC telemetry comes, enabled too when unhealthy, healthy unless a health check
+    fails on it; PREARM_CHECK is cleared while a health failure keeps the vehicle from arming.
+    """
+    present = px4.SENSORS_PRESENT
     health = px4.SENSORS_PRESENT
     if not t.sensors_healthy:
         health &= ~(px4.SENSORS_IMU_GPS | mavlink.MAV_SYS_STATUS_PREARM_CHECK)
     if not (t.local_position_valid and t.global_position_valid):
         # No fix fused yet: PX4 reports GPS unhealthy, so MAVSDK's health_all_ok waits for it.
         health &= ~(mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_PREARM_CHECK)
+    if not t.motors_present:
+        present &= ~mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    enabled = present
+    if not t.motors_healthy:
+        health &= ~mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+        enabled |= mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    if t.health_blocks_arming:
+        health &= ~mavlink.MAV_SYS_STATUS_PREARM_CHECK
     # load is not measured: 0 (MAVLink: per mille of the main loop).
     return mav.sys_status_encode(
-        px4.SENSORS_PRESENT,
-        px4.SENSORS_PRESENT,
+        present,
+        enabled,
         health,
         0,
         round(t.battery_voltage_v * 1000.0),
@@ -242,5 +267,88 @@ def odometry(mav: mavlink.MAVLink, t: Telemetry, params: Parameters) -> mavlink.
     )
 
 
+def _esc_batches(t: Telemetry) -> list[tuple[int, list[EscReport | None]]]:
+    """PX4 ``ESC_STATUS.hpp``/``ESC_INFO.hpp`` (motor order): (first motor index, its four
+    reports) of each batch of four ESCs with at least one report younger than 100 ms; a stale
+    report or a slot without an ESC is None. Nothing without ESC telemetry."""
+    reports = t.esc_reports
+    batches: list[tuple[int, list[EscReport | None]]] = []
+    if reports is None:
+        return batches
+    now_us = t.time_us
+    for first in range(0, len(reports), ESC_BATCH):
+        batch: list[EscReport | None] = [None] * ESC_BATCH
+        any_fresh = False
+        for j in range(ESC_BATCH):
+            if first + j < len(reports):
+                report = reports[first + j]
+                if report.timestamp_us != 0 and now_us < report.timestamp_us + ESC_FRESH_US:
+                    batch[j] = report
+                    any_fresh = True
+        if any_fresh:
+            batches.append((first, batch))
+    return batches
+
+
+def esc_status(t: Telemetry) -> list[tuple[MessageSpec, dict[str, object]]]:
+    """ESC_STATUS (291) per batch of four ESCs: rpm, voltage, current as the ESCs report them
+    (zeros for a stale report); ``time_usec`` is the time of sending, as PX4."""
+    out: list[tuple[MessageSpec, dict[str, object]]] = []
+    for first, batch in _esc_batches(t):
+        values: dict[str, object] = {
+            "index": first,
+            "time_usec": t.time_us,
+            "rpm": [0 if r is None else r.rpm for r in batch],
+            "voltage": [0.0 if r is None else r.voltage_v for r in batch],
+            "current": [0.0 if r is None else r.current_a for r in batch],
+        }
+        out.append((extra_messages.ESC_STATUS, values))
+    return out
+
+
+def esc_info(t: Telemetry) -> list[tuple[MessageSpec, dict[str, object]]]:
+    """ESC_INFO (290) per batch of four ESCs: the sample counter, the ESC count, DShot, the
+    online bits of the batch, no failure flags or errors, temperatures in cdegC (0 when stale)."""
+    out: list[tuple[MessageSpec, dict[str, object]]] = []
+    count = 0 if t.esc_reports is None else len(t.esc_reports)
+    for first, batch in _esc_batches(t):
+        online = 0
+        for j, r in enumerate(batch):
+            if r is not None and r.online:
+                online |= 1 << j
+        values: dict[str, object] = {
+            "index": first,
+            "time_usec": t.time_us,
+            "counter": t.esc_counter,
+            "count": count,
+            "connection_type": extra_messages.ESC_CONNECTION_TYPE_DSHOT,
+            "info": online,
+            "failure_flags": [0] * ESC_BATCH,
+            "error_count": [0] * ESC_BATCH,
+            "temperature": [0 if r is None else round(r.temperature_c * 100.0) for r in batch],
+        }
+        out.append((extra_messages.ESC_INFO, values))
+    return out
+
+
+EXTRA_BUILDERS[extra_messages.ESC_STATUS.msg_id] = esc_status
+EXTRA_BUILDERS[extra_messages.ESC_INFO.msg_id] = esc_info
+
 #: Messages a link may stream (SET_MESSAGE_INTERVAL); the others are sent on request only.
-STREAMABLE_IDS: frozenset[int] = frozenset(BUILDERS.keys() - _ON_REQUEST_ONLY)
+STREAMABLE_IDS: frozenset[int] = frozenset((BUILDERS.keys() - _ON_REQUEST_ONLY) | EXTRA_BUILDERS.keys())
+
+
+def send(link: Link, msg_id: int, telemetry: Telemetry, params: Parameters) -> bool:
+    """Build message ``msg_id`` from ``telemetry`` and queue it on ``link``: one message, or as
+    many as its :data:`EXTRA_BUILDERS` entry makes (none for ESC telemetry the vehicle lacks).
+    False if the vehicle cannot build that message."""
+    builder = BUILDERS.get(msg_id)
+    if builder is not None:
+        link.send(builder(link.mav, telemetry, params))
+        return True
+    extra_builder = EXTRA_BUILDERS.get(msg_id)
+    if extra_builder is None:
+        return False
+    for spec, values in extra_builder(telemetry):
+        link.send_extra(spec, values)
+    return True

@@ -11,9 +11,19 @@ from collections.abc import Mapping
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sim.mavlink.extra_messages import ESC_INFO as _ESC_INFO
+from sim.mavlink.extra_messages import ESC_STATUS as _ESC_STATUS
+
+# ESC telemetry (not in pymavlink's dialect); without ESC telemetry nothing is sent, as PX4 sends
+# nothing without esc_status.
+ESC_INFO = _ESC_INFO.msg_id
+ESC_STATUS = _ESC_STATUS.msg_id
+
 #: PX4 MAVLINK_MODE_ONBOARD defaults in Hz, the SITL offboard link 14580 -> 14540
 #: (mavlink_main.cpp configure_streams_to_default; px4-rc.mavlink starts it with ``-m onboard``).
-#: ACTUATOR_OUTPUT_STATUS is not in PX4's default list: on request only.
+#: ACTUATOR_OUTPUT_STATUS is not in PX4's default list: on request only. Measured on PX4 SITL of
+#: 2026-03 (``mavlink status streams``): ESC_INFO and ESC_STATUS at 10 Hz here, 1 Hz on the
+#: ground-station link.
 ONBOARD_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
     mavlink.MAVLINK_MSG_ID_ATTITUDE: 100.0,
@@ -22,6 +32,8 @@ ONBOARD_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 30.0,
     mavlink.MAVLINK_MSG_ID_ODOMETRY: 30.0,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 10.0,
+    ESC_INFO: 10.0,
+    ESC_STATUS: 10.0,
     mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 5.0,
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: 5.0,
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
@@ -39,6 +51,8 @@ GCS_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 5.0,
     mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 1.0,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 1.0,
+    ESC_INFO: 1.0,
+    ESC_STATUS: 1.0,
     mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
