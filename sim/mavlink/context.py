@@ -16,6 +16,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from sim.clock import Clock
 from sim.mavlink.counters import EndpointCounters
+from sim.mavlink.event_buffer import EventBuffer
 from sim.mavlink.link import COMPONENT_ID, Link
 from sim.mavlink.link_monitor import LinkMonitor
 from sim.vehicle import Vehicle
@@ -26,7 +27,7 @@ class Context:
     """The endpoint's state that handlers read and act on.
 
     ``sysid``: MAV_SYS_ID; ``lockstep_link``: the link whose setpoints drive the lockstep
-    ``clock``; ``monitor``: the ground-station link monitor.
+    ``clock``; ``monitor``: the ground-station link monitor; ``events``: the events sent so far.
     """
 
     vehicle: Vehicle
@@ -35,6 +36,7 @@ class Context:
     clock: Clock
     lockstep_link: Link
     monitor: LinkMonitor
+    events: EventBuffer
 
     def addressed_to_us(self, target_system: int, target_component: int) -> bool:
         """The setpoint/parameter targeting rule of PX4's receiver: our ids or broadcast 0;
