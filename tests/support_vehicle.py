@@ -14,9 +14,10 @@ and binds ``offboard_local_port`` (like 14580); likewise ``gcs_port`` / ``gcs_lo
 On exit it gets SIGTERM, then SIGKILL if it has not stopped within 5 s.
 
 Also here: :func:`exit_counters` (the endpoint counters of the vehicle's exit line), a minimal
-pymavlink client (:func:`mavlink_client`, :func:`command_long`, ...), :class:`LockstepClient` (one
-setpoint per sample, as contracts §3 asks), :class:`GcsWatcher` (a passive ground station that
-records modes and vehicle time) and :func:`write_short_mission` (a 9 s flight for ``annpd fly``).
+pymavlink client (:func:`mavlink_client`, :func:`command_long`, :func:`messages_within`, ...),
+:class:`LockstepClient` (one setpoint per sample, as contracts §3 asks), :class:`GcsWatcher` (a
+passive ground station that records modes and vehicle time) and :func:`write_short_mission` (a 9 s
+flight for ``annpd fly``).
 """
 
 from __future__ import annotations
@@ -143,6 +144,27 @@ def wait_message(conn: mavutil.mavfile, msg_type: str | list[str], timeout_s: fl
         if msg is not None and (condition is None or condition(msg)):
             return msg
     return None
+
+
+def messages_within(conn: mavutil.mavfile, msg_type: str | list[str], vehicle_ms: int, timeout_s: float = 10.0):
+    """The messages of ``msg_type`` that arrive while vehicle time (ATTITUDE's, streamed by default)
+    moves on by ``vehicle_ms``. The vehicle answers a request within a few physics steps of its
+    arrival, so no answer in that much vehicle time means none at all, however loaded the machine."""
+    types = [msg_type] if isinstance(msg_type, str) else list(msg_type)
+    found: list = []
+    first_ms = None
+    deadline = time.monotonic() + timeout_s
+    while (left_s := deadline - time.monotonic()) > 0:
+        msg = conn.recv_match(type=[*types, "ATTITUDE"], blocking=True, timeout=left_s)
+        if msg is None:
+            continue
+        if msg.get_type() != "ATTITUDE":
+            found.append(msg)
+        elif first_ms is None:
+            first_ms = msg.time_boot_ms
+        elif msg.time_boot_ms - first_ms >= vehicle_ms:
+            return found
+    raise AssertionError(f"vehicle time did not move on by {vehicle_ms} ms within {timeout_s} s")
 
 
 def command_long(
@@ -302,11 +324,9 @@ class GcsWatcher:
         self.armed = False
         self.landed_state: int | None = None
         self.gps_healthy = False  #: SYS_STATUS's GPS health bit
-        #: (wall s, latest vehicle time ms before it, custom_mode, armed) of every HEARTBEAT that
-        #: changed the mode or arming
-        self.mode_changes: list[tuple[float, int, int, bool]] = []
-        #: (wall s, time_boot_ms) of every ATTITUDE: when vehicle time stood still or moved
-        self.attitude_stamps: list[tuple[float, int]] = []
+        #: (latest vehicle time ms before it, custom_mode, armed) of every HEARTBEAT that changed
+        #: the mode or arming
+        self.mode_changes: list[tuple[int, int, bool]] = []
         self.status_texts: list[str] = []
 
     def pump(self, timeout_s: float) -> None:
@@ -314,26 +334,31 @@ class GcsWatcher:
         deadline = time.monotonic() + timeout_s
         while (left_s := deadline - time.monotonic()) > 0:
             msg = self.conn.recv_match(blocking=True, timeout=left_s)
-            if msg is None:
-                continue
-            kind = msg.get_type()
-            if hasattr(msg, "time_boot_ms"):
-                self.time_ms = max(self.time_ms, msg.time_boot_ms)
-            if kind == "ATTITUDE":
-                self.attitude_stamps.append((time.monotonic(), msg.time_boot_ms))
-            elif kind == "GLOBAL_POSITION_INT":
-                self.alt_m = msg.relative_alt / 1000.0
-            elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
-                armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-                if msg.custom_mode != self.custom_mode or armed != self.armed:
-                    self.mode_changes.append((time.monotonic(), self.time_ms, msg.custom_mode, armed))
-                self.custom_mode, self.armed = msg.custom_mode, armed
-            elif kind == "EXTENDED_SYS_STATE":
-                self.landed_state = msg.landed_state
-            elif kind == "SYS_STATUS":
-                self.gps_healthy = bool(msg.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_SENSOR_GPS)
-            elif kind == "STATUSTEXT":
-                self.status_texts.append(msg.text)
+            if msg is not None:
+                self._track(msg)
+
+    def pump_queued(self) -> None:
+        """Read what has arrived, without waiting (all a stopped vehicle sent, say)."""
+        while (msg := self.conn.recv_match(blocking=False)) is not None:
+            self._track(msg)
+
+    def _track(self, msg) -> None:
+        kind = msg.get_type()
+        if hasattr(msg, "time_boot_ms"):
+            self.time_ms = max(self.time_ms, msg.time_boot_ms)
+        if kind == "GLOBAL_POSITION_INT":
+            self.alt_m = msg.relative_alt / 1000.0
+        elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
+            armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            if msg.custom_mode != self.custom_mode or armed != self.armed:
+                self.mode_changes.append((self.time_ms, msg.custom_mode, armed))
+            self.custom_mode, self.armed = msg.custom_mode, armed
+        elif kind == "EXTENDED_SYS_STATE":
+            self.landed_state = msg.landed_state
+        elif kind == "SYS_STATUS":
+            self.gps_healthy = bool(msg.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_SENSOR_GPS)
+        elif kind == "STATUSTEXT":
+            self.status_texts.append(msg.text)
 
     def warm_up(self, vehicle_gcs_port: int) -> None:
         """Wake a lockstep vehicle from BOOT (it then runs at real time) and wait until it reports
