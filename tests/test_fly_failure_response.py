@@ -58,28 +58,40 @@ type = "land"
 at = [20.0, 6.0]
 {events}
 """
+DIVERT = '[failure]\nresponse = "divert"\n'
 ROTOR_2_IN_MAPPING = '[[event]]\ntype = "motor_failure"\nmotor = 2\nphase = 4\nafter_s = 1.0\n'
 
 
-def _fly(tmp_path: Path, name: str, controller: str, failure: str = "", events: str = "") -> tuple[dict, str, Path]:
+def _fly(
+    tmp_path: Path,
+    name: str,
+    controller: str,
+    failure: str = "",
+    events: str = "",
+    vehicle: str = "",
+    returncode: int = 0,
+) -> tuple[dict, str, Path]:
+    """Fly MISSION with ``failure`` ([failure] table), ``events`` and more ``vehicle`` lines; the
+    summary, fly's stderr and the log folder, once it exited ``returncode``."""
     mission = tmp_path / f"{name}.toml"
-    mission.write_text(MISSION.format(name=name, failure=failure, events=events))
-    done = annpd("fly", mission, "--controller", controller, "--speed", "max", "--json", "--log-dir", tmp_path / name)
-    assert done.returncode == 0, done.stderr[-3000:]
+    text = MISSION.format(name=name, failure=failure, events=events)
+    mission.write_text(text.replace("[vehicle]\n", "[vehicle]\n" + vehicle))
+    done = annpd("fly", mission, "--controller", controller, "--speed", "max", "--log-dir", tmp_path / name)
+    assert done.returncode == returncode, done.stderr[-3000:]
     (log_dir,) = (tmp_path / name).iterdir()
-    return json.loads(done.stdout.strip().splitlines()[-1]), done.stderr, log_dir
+    return json.loads((log_dir / "summary.json").read_text()), done.stderr, log_dir
 
 
 def test_annpd_finds_a_lost_rotor_and_diverts_to_the_secure_site(tmp_path):
-    summary, stderr, log_dir = _fly(tmp_path, "divert", "annpd", '[failure]\nresponse = "divert"\n', ROTOR_2_IN_MAPPING)
+    summary, stderr, log_dir = _fly(tmp_path, "divert", "annpd", DIVERT, ROTOR_2_IN_MAPPING)
     detection = summary["detection"]
     assert detection["failure"] == {"motor": 2, "t_s": summary["failure"]["t_s"], "from": "mission event"}
     by = {d["by"]: d for d in detection["detectors"]}
-    assert set(by) == {"motor_output", "model_free"}, detection  # no ESC telemetry today, no PX4 verdict
+    assert set(by) == {"motor_output", "esc_telemetry", "model_free"}, detection  # FD_ACT_EN 0: no PX4 verdict
     assert detection == {**min(detection["detectors"], key=lambda d: d["t_s"]), **detection}  # the first
-    assert (
-        by["motor_output"]["motor"] == 2 and 0.3 <= by["motor_output"]["latency_s"] <= 0.5
-    )  # 3 of PX4's 10 Hz outputs
+    assert by["motor_output"]["motor"] == by["esc_telemetry"]["motor"] == 2
+    assert 0.3 <= by["motor_output"]["latency_s"] <= 0.5  # three of PX4's 10 Hz outputs, after the next one
+    assert 0.0 < by["esc_telemetry"]["latency_s"] <= 1.0
     assert 0.0 < by["model_free"]["latency_s"] <= 2.0
     assert summary["response"] == {"action": "divert", "t_s": detection["t_s"]}
     assert "failure of motor 2 detected at t = " in stderr and "diverting to the secure site" in stderr
@@ -95,12 +107,11 @@ def test_annpd_finds_a_lost_rotor_and_diverts_to_the_secure_site(tmp_path):
 
 
 def test_pid_fcu_lands_where_it_is_when_the_mission_says_so(tmp_path):
-    summary, _, log_dir = _fly(
-        tmp_path, "land", "fcu", '[failure]\nresponse = "land"\nhover_s = 2.0\n', ROTOR_2_IN_MAPPING
-    )
+    land = '[failure]\nresponse = "land"\nhover_s = 2.0\n'
+    summary, _, log_dir = _fly(tmp_path, "land", "fcu", land, ROTOR_2_IN_MAPPING)
     # PX4's thrust, not ours: the outputs PX4 stopped lift nothing, so no deficit shows in them
-    # (the motor outputs say it); see docs/results.md, "Failure detection".
-    assert [d["by"] for d in summary["detection"]["detectors"]] == ["motor_output"]
+    # (the motor outputs and the ESCs say it); see docs/results.md, "Failure detection".
+    assert {d["by"] for d in summary["detection"]["detectors"]} == {"motor_output", "esc_telemetry"}
     assert summary["response"]["action"] == "land" and summary["completed"], summary
     rows = read_flight_csv(log_dir / "flight.csv")
     at = int(next(i for i, t in enumerate(rows["t_s"]) if t == summary["detection"]["t_s"]))
@@ -111,7 +122,7 @@ def test_pid_fcu_lands_where_it_is_when_the_mission_says_so(tmp_path):
 
 @pytest.mark.parametrize("controller", ["annpd", "fcu"])
 def test_a_fault_free_flight_in_wind_finds_nothing(tmp_path, controller):
-    summary, stderr, _ = _fly(tmp_path, "clean", controller, '[failure]\nresponse = "divert"\n')
+    summary, stderr, _ = _fly(tmp_path, "clean", controller, DIVERT)
     assert summary["detection"] is None and summary["response"] is None, summary["detection"]
     assert summary["completed"] and "detected" not in stderr
 
@@ -165,3 +176,56 @@ def test_a_mode_change_nobody_in_the_flight_asked_for_is_a_takeover_logged_to_th
     assert rows["mode"][-1] == "AUTO.LAND" and not rows["armed"][-1] and rows["landed_state"][-1] == "ON_GROUND"
     after = rows["t_s"] > summary["takeover"]["t_s"]
     assert after.sum() > 100 and all(t == "" or math.isnan(t) for t in rows["sp_thrust"][after])
+
+
+# -- failures the built-in vehicle makes happen unannounced (python -m sim --failure) -------------------
+
+
+def _unannounced(kind: str) -> str:
+    """Rotor 3 fails as ``kind`` 1 s into the mapping, the vehicle's doing."""
+    return ROTOR_2_IN_MAPPING.replace("motor = 2", "motor = 3") + f'announced = false\nkind = "{kind}"\n'
+
+
+@pytest.mark.parametrize("kind", ["stop", "prop", "esc"])
+def test_an_unannounced_failure_is_found_in_the_esc_telemetry_and_annpd_diverts(tmp_path, kind):
+    summary, stderr, _ = _fly(tmp_path, kind, "annpd", DIVERT, _unannounced(kind))
+    detection = summary["detection"]
+    assert summary["failure"] is None  # annpd commanded nothing
+    assert detection["failure"]["from"] == "vehicle log" and detection["failure"]["kind"] == kind
+    by = {d["by"]: d for d in detection["detectors"]}
+    assert by["esc_telemetry"]["motor"] == 3 and 0.0 < by["esc_telemetry"]["latency_s"] <= 1.0, by
+    assert "motor_output" not in by  # the autopilot still commands the motor it does not know is dead
+    assert 0.0 < by["model_free"]["latency_s"] <= 2.0
+    assert summary["response"]["action"] == "divert" and summary["completed"] and not summary["crashed"]
+    assert summary["landing"]["error_m"] < 1.0, summary["landing"]
+    assert f"failure of motor 3 detected at t = {by['esc_telemetry']['t_s']:.2f} s by the ESC telemetry" in stderr
+
+
+def test_without_esc_telemetry_the_model_free_detector_alone_finds_it_and_may_only_warn(tmp_path):
+    failure = DIVERT + 'model_free = "warn"\n'
+    summary, stderr, _ = _fly(tmp_path, "blind", "annpd", failure, _unannounced("stop"), "esc_telemetry = false\n")
+    assert [d["by"] for d in summary["detection"]["detectors"]] == ["model_free"]
+    assert 0.0 < summary["detection"]["latency_s"] <= 2.0
+    assert summary["response"]["action"] == "warn" and "only on a detection it trusts" in stderr
+    assert [phase["type"] for phase in summary["phases"]][-2:] == ["hover", "land"] and summary["completed"]
+
+
+def test_px4s_own_verdict_comes_within_its_hysteresis_and_a_half(tmp_path):
+    summary, _, _ = _fly(tmp_path, "fd", "annpd", DIVERT, _unannounced("stop"), "params = { FD_ACT_EN = 1 }\n")
+    by = {d["by"]: d for d in summary["detection"]["detectors"]}
+    assert {"px4_event", "px4_text", "px4_health"} <= set(by), by
+    assert all(0.0 < by[name]["latency_s"] <= 1.0 + 0.5 for name in ("px4_event", "px4_text")), by  # FD_ACT_MOT_TOUT
+    assert summary["completed"] and summary["landing"]["error_m"] < 1.0  # COM_ACT_FAIL_ACT 0: a warning only
+
+
+def test_px4s_failsafe_wins_annpd_logs_to_the_disarm_and_exits_1(tmp_path):
+    vehicle = "params = { FD_ACT_EN = 1, COM_ACT_FAIL_ACT = 2 }\n"
+    summary, stderr, log_dir = _fly(tmp_path, "failsafe", "annpd", DIVERT, _unannounced("stop"), vehicle, returncode=1)
+    error = [line for line in stderr.splitlines() if line.startswith("annpd:")][-1]
+    assert "PX4 took over at t = " in error and "in AUTO.LOITER (PX4's failsafe: 'Failsafe activated" in error, error
+    assert "after the motor failure" in error and "it disarmed at t = " in error
+    assert summary["takeover"]["mode"] == "AUTO.LOITER" and not summary["completed"] and not summary["crashed"]
+    rows = read_flight_csv(log_dir / "flight.csv")
+    modes = list(dict.fromkeys(rows["mode"][rows["t_s"] >= 0.0]))
+    assert modes == ["OFFBOARD", "AUTO.LOITER", "AUTO.LAND"], modes  # COM_FAIL_ACT_T's hold, then PX4's landing
+    assert not rows["armed"][-1] and rows["landed_state"][-1] == "ON_GROUND"

@@ -20,6 +20,7 @@ from annpd_cli.link.transport import UdpInTransport
 
 VEHICLE_SYSID = 7
 KEY = bytes(range(32))
+HEALTH_ARGUMENTS = struct.pack("<IB", 0xFFFFFFFF, 8)  # a health event's: every mode, motors/ESCs
 
 
 def _sender(key: bytes | None = None) -> mavlink.MAVLink:
@@ -123,3 +124,48 @@ def test_the_link_keeps_each_escs_report_and_every_event():
     assert escs[4].current_a == pytest.approx(2.9) and escs[0].time_us == 2_000_000
     assert link.status.esc_messages == 2
     assert link.status.events[0].event_id == 0x010A2B6F and link.status.events[0].time_boot_ms == 2000
+
+
+def test_the_client_reads_what_the_built_in_vehicle_packs():
+    """Two readings of common.xml, written apart (annpd_cli never imports sim): the vehicle's
+    packer derives layouts and CRC extras from the definitions, the client's decoder has them
+    written out; a frame of each message from one reads back field for field in the other."""
+    from sim.mavlink import extra_messages as vehicle
+
+    mav = _sender()
+    values = {
+        vehicle.ESC_STATUS: {
+            "index": 4,
+            "time_usec": 7_000_000,
+            "rpm": [6000, -10, 0, 0],
+            "voltage": [16.5, 16.5, 0.0, 0.0],
+            "current": [3.25, 0.5, 0.0, 0.0],
+        },
+        vehicle.ESC_INFO: {
+            "index": 0,
+            "time_usec": 7_000_000,
+            "counter": 350,
+            "count": 6,
+            "connection_type": 5,
+            "info": 0b1011,
+            "failure_flags": [0, 32, 0, 0],
+            "error_count": [0, 1, 0, 0],
+            "temperature": [2540, -100, 0, 0],
+        },
+        vehicle.EVENT: {
+            "destination_component": 0,
+            "destination_system": 0,
+            "id": 0x010A2B6F,
+            "event_time_boot_ms": 7000,
+            "sequence": 65526,
+            "log_levels": 0x22,
+            "arguments": list(HEALTH_ARGUMENTS) + [0] * 35,
+        },
+    }
+    for spec, fields in values.items():
+        msg = decode_extra(mavlink.MAVLink(None), vehicle.pack_frame(mav, spec, fields), allow_unsigned=True)
+        assert msg is not None and msg.get_type() == spec.name
+        read = {name: getattr(msg, name) for name in fields}
+        if spec is vehicle.EVENT:
+            read["arguments"] = list(read["arguments"])
+        assert read == fields, spec.name  # the floats are exact in float32

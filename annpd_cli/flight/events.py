@@ -31,8 +31,9 @@ class EventScheduler:
         self._due: list[MotorEvent] = []
 
     def schedule(self, events: list[MotorEvent]) -> None:
-        """Send ``events`` (sorted by ``t_s``, mission seconds) as they fall due, instead of any left."""
-        self._due = list(events)
+        """Send the announced of ``events`` (sorted by ``t_s``, mission seconds) as they fall due,
+        instead of any left; an unannounced one the built-in vehicle makes happen itself."""
+        self._due = [event for event in events if event.announced]
 
     def fire_due(self, t_s: float, tokens: list[str]) -> None:
         """Send every event due at mission time ``t_s``; each appends ``motor_failure:N`` or

@@ -142,6 +142,11 @@ def _log_meta(options: FlyOptions, builtin: bool) -> dict[str, Any]:
         "failure_plan": [
             {"type": "motor_restore" if e.restore else "motor_failure", "motor": e.motor, "t_s": e.t_s}
             for e in plan.events
+            if e.announced
+        ],
+        # What the built-in vehicle was asked to fail itself (its log says when it did).
+        "unannounced_failures": [
+            {"motor": e.motor, "kind": e.kind, "after_arm_s": e.t_s} for e in plan.events if not e.announced
         ],
         "phases": [{"type": p.type, "t_start_s": p.t_start_s, "t_end_s": p.t_end_s} for p in plan.phases],
         "duration_s": plan.duration_s,

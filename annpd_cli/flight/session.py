@@ -225,12 +225,16 @@ def _follow_takeover(link: Link, runner: MissionRunner, say: Say) -> None:
     log until the vehicle disarms (at most ``overrun_s`` mission seconds), then end the flight."""
     status, state, monitor = link.status, runner.state, runner.monitor
     mode, t_s = status.mode, state.t_s
-    why = takeover_reason(
-        status.status_texts[monitor.texts_at_begin :],
-        status.events[monitor.events_at_begin :],
-        status.system_status,
-        monitor.detections,
-    )
+
+    def reason() -> str:  # what the vehicle has said by now (its texts trail its heartbeat)
+        return takeover_reason(
+            status.status_texts[monitor.texts_at_begin :],
+            status.events[monitor.events_at_begin :],
+            status.system_status,
+            monitor.detections,
+        )
+
+    why = reason()
     runner.hand_over(mode)
     say(f"PX4 took over at t = {t_s:.1f} s in {mode} ({why}): annpd stopped commanding, logging until it disarms")
     overrun_s = runner.settings.overrun_s
@@ -242,7 +246,7 @@ def _follow_takeover(link: Link, runner: MissionRunner, say: Say) -> None:
         if state.finished
         else f"{overrun_s:g} s later it is still armed in {status.mode}, in PX4's hands"
     )
-    raise FlightAborted(f"PX4 took over at t = {t_s:.1f} s in {mode} ({why}); {outcome}")
+    raise FlightAborted(f"PX4 took over at t = {t_s:.1f} s in {mode} ({reason()}); {outcome}")
 
 
 def _land_or_hold(link: Link, runner: MissionRunner) -> str:
