@@ -1,12 +1,12 @@
-"""Shared test helpers: free loopback ports, so no test ever depends on 14540 being free; SIGINT
-at its default for the programs the tests start."""
+"""Shared fixtures (free loopback ports: ``support_ports``) and SIGINT at its default for the
+programs the tests start. Helpers live in the ``support_*`` modules; tests import nothing from here."""
 
 from __future__ import annotations
 
 import signal
-import socket
 
 import pytest
+from support_ports import free_udp_ports
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -16,24 +16,6 @@ def pytest_configure(config: pytest.Config) -> None:
     # the programs start with SIGINT at its default (exec resets a handled signal).
     if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         signal.signal(signal.SIGINT, signal.default_int_handler)
-
-
-def free_udp_ports(count: int) -> list[int]:
-    """Return ``count`` distinct UDP ports on 127.0.0.1 that were free a moment ago.
-
-    The sockets are held open until all ports are chosen, so the ports are distinct; the race with
-    other processes between closing and reuse is accepted (tests retry nothing on it).
-    """
-    sockets = []
-    try:
-        for _ in range(count):
-            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            s.bind(("127.0.0.1", 0))
-            sockets.append(s)
-        return [s.getsockname()[1] for s in sockets]
-    finally:
-        for s in sockets:
-            s.close()
 
 
 @pytest.fixture

@@ -16,7 +16,7 @@ On exit it gets SIGTERM, then SIGKILL if it has not stopped within 5 s.
 Also here: :func:`exit_counters` (the endpoint counters of the vehicle's exit line), a minimal
 pymavlink client (:func:`mavlink_client`, :func:`command_long`, :func:`messages_within`, ...),
 :class:`LockstepClient` (one setpoint per sample, as contracts §3 asks), :class:`GcsWatcher` (a
-passive ground station that records modes and vehicle time) and :func:`write_short_mission` (a 9 s
+passive ground station that records modes and vehicle time)
 flight for ``annpd fly``).
 """
 
@@ -33,9 +33,8 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from pathlib import Path
 
-from conftest import free_udp_ports
+from support_ports import free_udp_ports
 
 from annpd_cli.flight.processes import stop_process
 
@@ -383,32 +382,3 @@ class GcsWatcher:
     def close(self) -> None:
         """Close the socket."""
         self.conn.close()
-
-
-# ---- a short mission for annpd flights in tests ---------------------------------------------------
-
-SHORT_MISSION_TOML = """# Take off to 2 m, hover 2 s, land: about 9 s of vehicle time.
-name = "short"
-
-[geofence]
-radius_m = 20.0
-max_altitude_m = 10.0
-
-[[phase]]
-type = "takeoff"
-altitude_m = 2.0
-
-[[phase]]
-type = "hover"
-duration_s = 2.0
-
-[[phase]]
-type = "land"
-"""
-
-
-def write_short_mission(directory: Path) -> Path:
-    """Write :data:`SHORT_MISSION_TOML` to ``directory``/short.toml and return its path."""
-    path = directory / "short.toml"
-    path.write_text(SHORT_MISSION_TOML)
-    return path

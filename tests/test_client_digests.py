@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 from support_cli import annpd
+from support_files import write_mission
 
 # Take off, dash 25 m at 10 m/s, a two-lane mapping pattern, rotor 2 (the lower rotor of the front
 # right arm) lost 1 s into it, hold, land at the pattern's end: 17.6 s of mission, about 0.5 s of
@@ -96,8 +97,7 @@ def _summary_digest(summary: dict) -> str:
 
 @pytest.mark.parametrize("controller", sorted(DIGESTS))
 def test_a_lockstep_flight_reproduces_its_pinned_digests(tmp_path: Path, controller: str) -> None:
-    mission = tmp_path / "digest.toml"
-    mission.write_text(MISSION)
+    mission = write_mission(tmp_path, MISSION, "digest.toml")
     done = annpd(
         "fly", mission, "--controller", controller, "--speed", "max", "--quiet", "--log-dir", tmp_path / "logs"
     )

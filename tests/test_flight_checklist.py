@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
+from support_files import write_mission
 
 from annpd_cli.control import make_controller
 from annpd_cli.flight.checklist import ARM_CONFIRM_S, PREFLIGHT_STREAM_S, UNREAD_STREAMS, Checklist, assess_vehicle
@@ -126,9 +127,7 @@ class ScriptedVehicle:
 
 @pytest.fixture
 def mission(tmp_path: Path):
-    path = tmp_path / "short.toml"
-    path.write_text(MISSION)
-    return load_mission(path)
+    return load_mission(write_mission(tmp_path, MISSION, "short.toml"))
 
 
 def _checklist(mission, **settings) -> tuple[Checklist, Link, ScriptedVehicle]:

@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from support_vehicle import write_short_mission
+from support_files import write_short_mission
 
 from annpd_cli.flight.landing import (
     GROUND_CONTACT_HEIGHT_M,

@@ -5,12 +5,11 @@ The flights are real ``fly`` processes on the built-in vehicle in lockstep (a fe
 
 from __future__ import annotations
 
-import csv
 import math
 
 import pytest
+from support_files import flight_csv_rows, write_short_mission
 from support_fly import fly_with_options, summary_of
-from support_vehicle import write_short_mission
 
 from annpd_cli.flight.landing import (
     MIN_RATE_DESCENT_MPS,
@@ -42,16 +41,10 @@ def test_the_climb_rate_descent_holds_the_site_and_descends_at_least_at_crawl_sp
     assert rate_descent_setpoint(SITE, 0.1)[1][2] == MIN_RATE_DESCENT_MPS == 0.3
 
 
-def _rows(log_root):
-    (flight_csv,) = log_root.glob("*/flight.csv")
-    with flight_csv.open(newline="") as f:
-        return list(csv.DictReader(f))
-
-
 def test_pid_fcu_lands_by_climb_rate_without_the_fallback(tmp_path):
     summary = summary_of(fly_with_options(write_short_mission(tmp_path), "fcu", tmp_path / "logs"))
     assert summary["completed"] and summary["landing"]["fallback"] is None
-    rows = _rows(tmp_path / "logs")
+    rows = flight_csv_rows(tmp_path / "logs")
     descent = [r for r in rows if r["sp_vz_mps"] not in ("", "nan") and r["sp_z_m"] in ("", "nan")]
     assert descent, "no climb-rate setpoint was sent"
     assert all(float(r["sp_vz_mps"]) == pytest.approx(0.7) for r in descent)  # the land phase's descent_mps
@@ -67,7 +60,7 @@ def test_no_touchdown_in_time_falls_back_to_auto_land_and_still_completes(tmp_pa
     assert summary["completed"] and summary["landed"] and not summary["crashed"]
     assert summary["landing"]["fallback"] == "AUTO.LAND"
     assert summary["landing"]["error_m"] < 0.5
-    rows = _rows(tmp_path / "logs")
+    rows = flight_csv_rows(tmp_path / "logs")
     assert any(r["mode"] == "AUTO.LAND" for r in rows)
     assert any("landing_fallback:AUTO.LAND" in r["event"] for r in rows)
     assert rows[-1]["armed"] == "0"

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import pytest
-from conftest import free_udp_ports
+from support_ports import free_udp_ports
 
 from annpd_cli.entry import flies_builtin_vehicle
 from annpd_cli.flight import builtin_vehicle

@@ -17,6 +17,7 @@ import subprocess
 from pathlib import Path
 
 from support_cli import ANNPD, REPO
+from support_files import write_mission
 from support_vehicle import mavlink_client, mavutil, say_hello, start_vehicle, wait_message
 
 # PX4's defaults, which the built-in vehicle boots with (MPC_XY_VEL_MAX, MPC_Z_VEL_MAX_DN).
@@ -49,9 +50,7 @@ HEARTBEAT_TIMEOUT_S = 1.5  # annpd_cli.link.Link's
 
 
 def _mission(directory: Path, hover_s: float = 2.0) -> Path:
-    path = directory / "needs_params.toml"
-    path.write_text(MISSION_TOML.replace("HOVER_S", f"{hover_s:.1f}"))
-    return path
+    return write_mission(directory, MISSION_TOML.replace("HOVER_S", f"{hover_s:.1f}"), "needs_params.toml")
 
 
 def _fly_command(vehicle, mission: Path, log_dir: Path, *extra: str) -> list[str]:

@@ -4,8 +4,8 @@ vehicle that refuses its parameters at start (``annpd_cli/flight/builtin_vehicle
 from __future__ import annotations
 
 import pytest
-from conftest import free_udp_ports
 from support_cli import annpd
+from support_ports import free_udp_ports
 
 from annpd_cli.flight.builtin_vehicle import BuiltinVehicle, VehicleStartError
 

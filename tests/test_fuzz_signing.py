@@ -17,11 +17,11 @@ import signal
 import subprocess
 import sys
 
-from conftest import free_udp_ports
 from hypothesis import given
 from hypothesis import strategies as st
 from support_cli import REPO
 from support_fuzz import accepted_or_own_error, damaged, fresh_folder, fuzz_settings, no_file_written, run_program
+from support_ports import free_udp_ports
 
 from annpd_cli.link.signing import SigningKeyError, load_signing_key
 from sim.mavlink import signing as vehicle_signing

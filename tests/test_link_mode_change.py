@@ -9,11 +9,10 @@ its geofence lands, and the line says what the heartbeat showed.
 from __future__ import annotations
 
 import re
-import threading
-import time
 
+from support_autopilot import ScriptedAutopilot
 from support_cli import REPO, annpd
-from support_vehicle import mavlink, mavutil, start_vehicle
+from support_vehicle import mavlink, start_vehicle
 
 from annpd_cli.flight.session import _gps_healthy
 from annpd_cli.link import Link, change_mode, px4
@@ -68,66 +67,34 @@ def test_offboard_without_setpoints_is_refused_in_the_air():
             link.close()
 
 
-class _StubbornPx4:
-    """A PX4 stand-in on UDP: heartbeats (5 Hz) always in POSCTL, every DO_SET_MODE acknowledged
-    ACCEPTED, nothing else answered. ``set_mode_commands`` counts the first sends (confirmation
-    0, not the link's retries), each once its ACK is out."""
-
-    def __init__(self, client_port: int) -> None:
-        self.conn = mavutil.mavlink_connection(
-            f"udpout:127.0.0.1:{client_port}", dialect="common", source_system=1, source_component=1
-        )
-        self.set_mode_commands = 0
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-
-    def _run(self) -> None:
-        main, sub = px4.mode_ids("POSCTL")
-        next_heartbeat = 0.0
-        while not self._stop.is_set():
-            if time.monotonic() >= next_heartbeat:
-                next_heartbeat = time.monotonic() + 0.2
-                self.conn.mav.heartbeat_send(
-                    mavlink.MAV_TYPE_HEXAROTOR,
-                    mavlink.MAV_AUTOPILOT_PX4,
-                    mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                    main << 16 | sub << 24,
-                    mavlink.MAV_STATE_STANDBY,
-                )
-            msg = self.conn.recv_match(type="COMMAND_LONG", blocking=True, timeout=0.05)
-            if msg is not None and msg.command == mavlink.MAV_CMD_DO_SET_MODE:
-                self.conn.mav.command_ack_send(
-                    msg.command, mavlink.MAV_RESULT_ACCEPTED, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
-                )
-                if msg.confirmation == 0:
-                    self.set_mode_commands += 1
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(2.0)
-        self.conn.close()
-
-
 def test_an_accepted_mode_the_heartbeat_never_shows_is_sent_again_then_refused(udp_ports):
     """Each try waits CONFIRM_S from its ACK for a heartbeat that shows the mode, on the clock of
     whoever polls (vehicle time in a flight, here the test's own), then the refusal waits
     TEXT_WAIT_S for the vehicle's reason."""
     (port,) = udp_ports(1)
     link = Link(f"udpin://127.0.0.1:{port}")
-    stubborn = _StubbornPx4(port)
+    # Always in POSCTL, every DO_SET_MODE acknowledged ACCEPTED, nothing else answered.
+    stubborn = ScriptedAutopilot(port)
+    main, sub = px4.mode_ids("POSCTL")
+    stubborn.run_in_background(main << 16 | sub << 24, {mavlink.MAV_CMD_DO_SET_MODE: mavlink.MAV_RESULT_ACCEPTED})
+
+    mode_command = mavlink.MAV_CMD_DO_SET_MODE
+
+    def first_sends() -> int:  # confirmation 0: the link's own tries, not its retries of a try
+        return sum(1 for command, confirmation in stubborn.commands if (command, confirmation) == (mode_command, 0))
+
     try:
         link.wait_heartbeat(5.0)
         now_s = 0.0
         change = ModeChange(link, "AUTO.LAND", now_s)
         for attempt in range(1, ATTEMPTS + 1):
-            link.wait_until(lambda tries=attempt: stubborn.set_mode_commands >= tries, 5.0, f"try {attempt}")
+            link.wait_until(lambda tries=attempt: first_sends() >= tries, 5.0, f"try {attempt}")
             link.pump()  # its ACK, already in the link's socket
             assert not change.poll(now_s)  # the ACK is seen now: the wait for the heartbeat starts
             assert not change.poll(now_s + CONFIRM_S - 0.001) and change.attempts == attempt
             now_s += CONFIRM_S
             assert not change.poll(now_s)  # sent again, or refusing once the last try is over
-        assert change.attempts == ATTEMPTS == stubborn.set_mode_commands
+        assert change.attempts == ATTEMPTS == first_sends()
         assert not change.poll(now_s + TEXT_WAIT_S - 0.001)
         assert change.poll(now_s + TEXT_WAIT_S + 0.001) and not change.confirmed
     finally:

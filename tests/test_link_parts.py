@@ -13,7 +13,8 @@ import time
 from collections.abc import Iterator
 
 import pytest
-from support_vehicle import mavlink, mavutil, wait_message
+from support_autopilot import ScriptedAutopilot
+from support_vehicle import mavlink, wait_message
 
 from annpd_cli.link import Link, px4
 from annpd_cli.link.commands import COMMAND_TIMEOUT_S
@@ -22,32 +23,18 @@ from annpd_cli.link.transport import UdpInTransport
 VEHICLE_SYSID = 7
 
 
-class Autopilot:
-    """A scripted autopilot that sends to the link's port (sysid 7, compid 1)."""
-
-    def __init__(self, link_port: int) -> None:
-        self.conn = mavutil.mavlink_connection(
-            f"udpout:127.0.0.1:{link_port}", dialect="common", source_system=VEHICLE_SYSID, source_component=1
-        )
-        self.mav = self.conn.mav
-
-    def heartbeat(self, custom_mode: int = 0, armed: bool = False, mav_type: int = mavlink.MAV_TYPE_HEXAROTOR) -> None:
-        base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
-        self.mav.heartbeat_send(mav_type, mavlink.MAV_AUTOPILOT_PX4, base, custom_mode, mavlink.MAV_STATE_STANDBY)
-
-
 @pytest.fixture
-def link_and_autopilot() -> Iterator[tuple[Link, Autopilot]]:
+def link_and_autopilot() -> Iterator[tuple[Link, ScriptedAutopilot]]:
     transport = UdpInTransport("127.0.0.1", 0)
     link = Link(f"udpin://127.0.0.1:{transport.local_port}", transport=transport)
-    autopilot = Autopilot(transport.local_port)
+    autopilot = ScriptedAutopilot(transport.local_port, VEHICLE_SYSID)
     try:
         autopilot.heartbeat()
         link.wait_heartbeat(5.0)
         yield link, autopilot
     finally:
         link.close()
-        autopilot.conn.close()
+        autopilot.close()
 
 
 def _offboard() -> int:
@@ -58,7 +45,7 @@ def _offboard() -> int:
 def test_the_first_autopilot_heard_is_adopted_and_its_heartbeat_read():
     transport = UdpInTransport("127.0.0.1", 0)
     link = Link(f"udpin://127.0.0.1:{transport.local_port}", transport=transport)
-    autopilot = Autopilot(transport.local_port)
+    autopilot = ScriptedAutopilot(transport.local_port, VEHICLE_SYSID)
     try:
         autopilot.heartbeat(mav_type=mavlink.MAV_TYPE_GCS)  # a ground station on the same link
         link.pump(0.5)
@@ -70,7 +57,7 @@ def test_the_first_autopilot_heard_is_adopted_and_its_heartbeat_read():
         assert link.messages["HEARTBEAT"].type == mavlink.MAV_TYPE_HEXAROTOR
     finally:
         link.close()
-        autopilot.conn.close()
+        autopilot.close()
 
 
 def test_a_long_statustext_comes_whole_from_its_chunks(link_and_autopilot):
@@ -108,7 +95,7 @@ def test_a_command_held_for_the_next_setpoint_goes_out_right_before_it(link_and_
     link, autopilot = link_and_autopilot
     pending = link.commands.send(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, before_next_setpoint=True)
     link.params.send_set("MPC_THR_HOVER", 0.3, before_next_setpoint=True)
-    assert wait_message(autopilot.conn, "COMMAND_LONG", timeout_s=0.3) is None
+    assert autopilot.received("COMMAND_LONG") == []  # held: nothing on the wire (loopback delivers at once)
     link.setpoints.send_attitude(1234, (1.0, 0.0, 0.0, 0.0), 0.5)
     held = ["COMMAND_LONG", "PARAM_SET", "SET_ATTITUDE_TARGET"]
     order = [wait_message(autopilot.conn, held).get_type() for _ in held]

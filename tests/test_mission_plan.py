@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from support_files import write_mission
 
 from annpd_cli.mission import LANDING_OVERSHOOT_M, load_mission
 from annpd_cli.mission.profile import jerk_limited_profile
@@ -19,10 +20,7 @@ HOME = (0.0, 0.0, 0.0)
 
 
 def _mission(tmp_path: Path, text: str, csv: str | None = None):
-    if csv is not None:
-        (tmp_path / "t.csv").write_text(csv)
-    (tmp_path / "m.toml").write_text(text)
-    return load_mission(tmp_path / "m.toml")
+    return load_mission(write_mission(tmp_path, text, "m.toml", {"t.csv": csv} if csv is not None else None))
 
 
 def _close(a, b, tolerance=1e-9):

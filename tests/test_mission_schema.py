@@ -13,6 +13,7 @@ import re
 from pathlib import Path
 
 import pytest
+from support_files import write_mission
 
 from annpd_cli.mission import MissionError, load_mission
 from annpd_cli.mission.readme import README_BEGIN, README_END, readme_tables
@@ -124,9 +125,7 @@ def _field(text: str, index: int, section: str, key: str) -> str:
 
 
 def _load(tmp_path: Path, text: str):
-    (tmp_path / "t.csv").write_text(CSV)
-    (tmp_path / "m.toml").write_text(text)
-    return load_mission(tmp_path / "m.toml")
+    return load_mission(write_mission(tmp_path, text, "m.toml", {"t.csv": CSV}))
 
 
 # Optional keys whose absence the README's meanings make an error, with the rule they break.

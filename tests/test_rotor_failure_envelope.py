@@ -19,6 +19,7 @@ import re
 from pathlib import Path
 
 import pytest
+from support_files import write_mission
 
 from annpd_cli.flight.job import FlightJob, run_flight_jobs
 from annpd_cli.study.spec import load_study
@@ -39,9 +40,7 @@ def _mission(tmp_path: Path, motor: int, at_s: float, mass_kg: float) -> Path:
     text, motors = re.subn(r"(?m)^motor = 1$", f"motor = {motor}", text)
     text, times = re.subn(r"(?m)^at_s = 21\.0$", f"at_s = {at_s!r}", text)
     assert (masses, motors, times) == (1, 1, 1), "paper.toml's [vehicle] mass or [[event]] changed"
-    path = tmp_path / f"paper-m{motor}-t{at_s:g}-{mass_kg:g}kg.toml"
-    path.write_text(text, encoding="utf-8")
-    return path
+    return write_mission(tmp_path, text, f"paper-m{motor}-t{at_s:g}-{mass_kg:g}kg.toml")
 
 
 def test_annpd_loses_under_a_metre_for_any_rotor_at_takeoff_in_the_dash_and_while_mapping(tmp_path):

@@ -7,11 +7,12 @@ Costs about 20 s: a 2 s command timeout, the vehicle at 10x for its 10 s data-li
 from __future__ import annotations
 
 import csv
-import socket
 import time
 
 import pytest
+from support_autopilot import ScriptedAutopilot
 from support_cli import annpd, annpd_background
+from support_files import write_short_mission
 from support_vehicle import (
     GcsWatcher,
     LockstepClient,
@@ -21,25 +22,12 @@ from support_vehicle import (
     say_hello,
     start_vehicle,
     wait_message,
-    write_short_mission,
 )
 
 from annpd_cli.flightlog import FLIGHT_CSV_COLUMNS as COLUMNS
 from annpd_cli.link import Link
 from annpd_cli.link.commands import COMMAND_RETRIES, COMMAND_TIMEOUT_S, RESULT_TIMEOUT
 from annpd_cli.link.px4 import mode_name
-
-
-def _tries_received(autopilot: socket.socket, mav: mavlink.MAVLink) -> list[int]:
-    """The ``confirmation`` (0 for a command's first try, then 1, 2, ...) of each COMMAND_LONG
-    waiting in the ``autopilot`` socket (non-blocking)."""
-    tries = []
-    while True:
-        try:
-            data = autopilot.recv(2048)
-        except BlockingIOError:
-            return tries
-        tries += [msg.confirmation for msg in mav.parse_buffer(data) or () if msg.get_type() == "COMMAND_LONG"]
 
 
 def test_unanswered_command_is_sent_four_times_then_times_out(udp_ports):
@@ -50,24 +38,24 @@ def test_unanswered_command_is_sent_four_times_then_times_out(udp_ports):
     (port,) = udp_ports(1)
     link = Link(f"udpin://127.0.0.1:{port}")
     # An autopilot that never answers: one HEARTBEAT for the link to find it, then it only listens.
-    autopilot = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    autopilot = ScriptedAutopilot(port)
+
+    def tries_received() -> list[int]:  # the confirmation of each try: 0, then 1, 2, ...
+        return [msg.confirmation for msg in autopilot.received("COMMAND_LONG")]
+
     try:
-        autopilot.bind(("127.0.0.1", 0))
-        autopilot.setblocking(False)
-        mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-        heartbeat = mav.heartbeat_encode(mavlink.MAV_TYPE_HEXAROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0, 3)
-        autopilot.sendto(heartbeat.pack(mav), ("127.0.0.1", port))
+        autopilot.heartbeat()
         link.wait_heartbeat(5.0)
         began_s = time.monotonic()
         pending = link.commands.send(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         tries = [(began_s, time.monotonic())]  # each try went out between these two
-        assert _tries_received(autopilot, mav) == [0]
+        assert tries_received() == [0]
         while not pending.done:
             began_s = time.monotonic()
             link.pump(0.005)
             ended_s = time.monotonic()
             last_began_s, last_ended_s = tries[-1]
-            received = _tries_received(autopilot, mav)  # a datagram sent on loopback is there at once
+            received = tries_received()  # a datagram sent on loopback is there at once
             if received or pending.done:
                 assert ended_s >= last_began_s + COMMAND_TIMEOUT_S, f"try {len(tries)} came sooner"
             else:

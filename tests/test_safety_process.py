@@ -13,8 +13,9 @@ import signal
 import subprocess
 import sys
 
-from conftest import free_udp_ports
 from support_cli import annpd, annpd_background, wait_for
+from support_files import write_short_mission
+from support_ports import free_udp_ports
 from support_vehicle import (
     LISTENING_RE,
     GcsWatcher,
@@ -23,7 +24,6 @@ from support_vehicle import (
     mavlink_client,
     say_hello,
     start_vehicle,
-    write_short_mission,
 )
 
 from annpd_cli.flightlog import FLIGHT_CSV_COLUMNS

@@ -13,6 +13,7 @@ import time
 import pytest
 from pymavlink import mavutil
 from support_cli import annpd, annpd_background
+from support_files import write_short_mission
 from support_vehicle import (
     exit_counters,
     mavlink,
@@ -20,7 +21,6 @@ from support_vehicle import (
     say_hello,
     start_vehicle,
     wait_message,
-    write_short_mission,
 )
 
 from annpd_cli.link import Link, load_signing_key

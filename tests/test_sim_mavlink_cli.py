@@ -12,7 +12,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from conftest import free_udp_ports
+from support_ports import free_udp_ports
 from support_vehicle import LISTENING_RE, mavlink_client, say_hello, start_vehicle, wait_message
 
 from sim.__main__ import build_parser, link_configs

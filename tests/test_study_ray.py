@@ -7,13 +7,13 @@ where that is not possible, or Ray is not installed, the test is skipped."""
 
 from __future__ import annotations
 
-import csv
 import importlib.util
 import json
 from pathlib import Path
 
 import pytest
 from support_cli import REPO, annpd, private_netns_prefix
+from support_files import read_csv_rows
 
 HOVER = REPO / "missions" / "hover.toml"
 
@@ -24,8 +24,7 @@ pytestmark = [
 
 
 def _rows(table: Path) -> dict[tuple[str, str], dict[str, str]]:
-    with table.open(newline="") as handle:
-        return {(row["controller"], row["seed"]): row for row in csv.DictReader(handle)}
+    return {(row["controller"], row["seed"]): row for row in read_csv_rows(table)}
 
 
 def test_a_study_on_local_ray_matches_the_process_pool(tmp_path):

@@ -4,7 +4,6 @@ chosen instants, and ``annpd report`` redrawing a study folder."""
 
 from __future__ import annotations
 
-import csv
 import hashlib
 import json
 import signal
@@ -14,13 +13,9 @@ from pathlib import Path
 
 import pytest
 from support_cli import REPO, annpd, annpd_background, child_processes, wait_for
+from support_files import read_csv_rows
 
 HOVER = REPO / "missions" / "hover.toml"
-
-
-def _rows(table: Path) -> list[dict[str, str]]:
-    with table.open(newline="") as handle:
-        return list(csv.DictReader(handle))
 
 
 def _last_json(stdout: str) -> dict:
@@ -37,7 +32,7 @@ def test_a_two_key_sweep_writes_its_table_summary_and_figures_and_resumes(tmp_pa
     done = annpd("sweep", study, "--out", out, "--jobs", "2", "--json", timeout_s=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert _last_json(done.stdout) == {"runs": 4, "completed": 4, "skipped": 0, "failed": 0, "out": str(out)}
-    rows = _rows(out / "results.csv")
+    rows = read_csv_rows(out / "results.csv")
     header = list(rows[0])
     assert header[:5] == ["vehicle.wind.speed_mps", "vehicle.mass_kg", "controller", "seed", "completed"]
     assert header[-3:] == ["digest", "host", "log_dir"] and "tracking.mean_error_m" in header
@@ -82,7 +77,7 @@ def test_a_two_key_sweep_writes_its_table_summary_and_figures_and_resumes(tmp_pa
     study.write_text(study.read_text().replace("[0.0, 3.0]", "[0.0, 2.0]"))
     grown = annpd("sweep", study, "--out", out, "--json", timeout_s=300)
     assert _last_json(grown.stdout) == {"runs": 4, "completed": 4, "skipped": 2, "failed": 0, "out": str(out)}
-    assert len(_rows(out / "results.csv")) == 6
+    assert len(read_csv_rows(out / "results.csv")) == 6
     summary = json.loads((out / "summary.json").read_text())
     assert [cell["grid"]["vehicle.wind.speed_mps"] for cell in summary["cells"]] == [0.0, 2.0]
 
@@ -141,7 +136,7 @@ def test_ctrl_c_keeps_every_flight_that_ended_and_a_rerun_flies_only_the_rest(tm
     table = out / "results.csv"
     for instant in INSTANTS:
         stderr = _sweep_interrupted(study, out, instant)
-        kept = _rows(table) if table.is_file() else []
+        kept = read_csv_rows(table) if table.is_file() else []
         assert stderr.strip().splitlines()[-1] == (
             f"annpd: interrupted: {len(kept)} of 4 flights are in {table}; run it again to resume"
         ), instant
@@ -158,7 +153,7 @@ def test_ctrl_c_keeps_every_flight_that_ended_and_a_rerun_flies_only_the_rest(tm
     rerun = annpd("sweep", study, "--out", out, "--jobs", "2", "--json", timeout_s=300)
     assert rerun.returncode == 0, rerun.stderr[-2000:]
     assert _last_json(rerun.stdout) == {"runs": 4, "completed": 4, "skipped": len(kept), "failed": 0, "out": str(out)}
-    rows = _rows(table)
+    rows = read_csv_rows(table)
     assert rows[: len(kept)] == kept and sorted(int(r["seed"]) for r in rows) == [1, 2, 3, 4]
 
 
@@ -196,7 +191,7 @@ def test_a_flight_aborted_in_the_air_is_a_result_that_did_not_complete(tmp_path)
     out = tmp_path / "out"
     done = annpd("sweep", study, "--out", out, "--json", timeout_s=120)
     assert _last_json(done.stdout) == {"runs": 1, "completed": 0, "skipped": 0, "failed": 0, "out": str(out)}
-    (row,) = _rows(out / "results.csv")
+    (row,) = read_csv_rows(out / "results.csv")
     assert row["completed"] == "false" and row["geofence.radius_m"] == "101.0"
     flown = json.loads((Path(row["log_dir"]) / "summary.json").read_text())
     assert any(event["event"].startswith("geofence") for event in flown["events"]), flown["events"]
