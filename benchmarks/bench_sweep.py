@@ -1,6 +1,6 @@
 """Throughput of ``annpd sweep``: the process pool on 1 and 2 cores, and a local Ray instance.
 
-Goals (issue 11): 2 cores ≥ 1.8 × one core; Ray local within 10 % of the process pool's time for
+Goals: 2 cores ≥ 1.8 × one core; Ray local within 10 % of the process pool's time for
 100 flights. Each run is a fresh study of short flights (missions/hover.toml, 31 s of flight,
 about 2.5 s of wall time in lockstep) in a temporary folder, timed from the command's start to its
 end. "1 core" and "2 cores" are ``taskset -c 0`` and ``taskset -c 0,1`` (where taskset exists), so

@@ -1,5 +1,5 @@
 """A small fuzzing harness for the files annpd reads: document mutators and the checks every reader
-must pass (issue 14). Used by tests/test_fuzz_*.py; meant for every later file format too.
+must pass. Used by tests/test_fuzz_*.py; meant for every later file format too.
 
 The property, for any reader of a file format::
 

@@ -1,5 +1,5 @@
 """flight.csv's event tokens: docs/contracts.md §5 lists exactly the tokens the code writes, and the
-summary reads only those (issue 14: the document listed `failsafe` and `interrupted`, never
+summary reads only those (the document once listed `failsafe` and `interrupted`, never
 written, and lacked `ground_contact` and `geofence`)."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """A log that cannot be read back is one FlightLogError naming meta.json or flight.csv, the line and
-the key or column: each case here was a traceback (KeyError, TypeError, OverflowError, ...) before
-issue 14's fuzzing found it."""
+the key or column: each case here was a traceback (KeyError, TypeError, OverflowError, ...) until
+fuzzing the readers (tests/test_fuzz_flightlog.py) found it."""
 
 from __future__ import annotations
 

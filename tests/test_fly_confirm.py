@@ -2,7 +2,7 @@
 
 The "real" vehicle is this test's own ``python -m sim`` on free ports. Without a terminal on
 standard input (a script, a service) the question once answered itself "annpd: interrupted", exit
-130, as if Ctrl-C had been pressed (issue 14); now it is a "no" (exit 1, nothing armed) saying why.
+130, as if Ctrl-C had been pressed; now it is a "no" (exit 1, nothing armed) saying why.
 A terminal (a pseudo-terminal here) answering "n" is the "no" it is compared with.
 """
 

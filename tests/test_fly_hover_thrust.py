@@ -1,4 +1,4 @@
-"""The paper mission with the vehicle advertising a hover thrust 30 % off (issue 9's acceptance).
+"""The paper mission with the vehicle advertising a hover thrust 30 % off: each controller still flies it.
 
 The built-in vehicle boots with ``--param MPC_THR_HOVER=<0.7 or 1.3 × its real hover thrust>``
 (the physics is unchanged): ANN-PD and PID_pos learn the real one in the client

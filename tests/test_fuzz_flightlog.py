@@ -1,4 +1,4 @@
-"""Flight logs read back under fuzzing: meta.json, flight.csv, summary.json (issue 14; harness:
+"""Flight logs read back under fuzzing: meta.json, flight.csv, summary.json (harness:
 tests/support_fuzz.py).
 
 A log written by ``FlightLog`` itself (tests/support_flightlog.py's synthetic flight, with the meta

@@ -1,4 +1,4 @@
-"""Mission files and their trajectory CSVs under fuzzing (issue 14; harness: tests/support_fuzz.py).
+"""Mission files and their trajectory CSVs under fuzzing (harness: tests/support_fuzz.py).
 
 Mutated copies of the shipped missions (and of one that uses every phase and event form) load, or
 fail with a MissionError naming the mission or its CSV, the line and the field; a mission that loads

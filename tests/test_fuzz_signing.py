@@ -1,4 +1,4 @@
-"""Signing-key files under fuzzing (issue 14; harness: tests/support_fuzz.py).
+"""Signing-key files under fuzzing (harness: tests/support_fuzz.py).
 
 Both readers (annpd's ``link.signing.load_signing_key`` and the vehicle's ``sim.mavlink.signing.load_key``)
 give the key the documented rule gives (32 bytes as they are, 64 hex digits with whitespace around,

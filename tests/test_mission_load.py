@@ -368,7 +368,7 @@ CASES = {
         "phase[2].file",
         "no such file",
     ),
-    # Bounds (issue 14): every count and size a file can set (schema.MAX_*).
+    # Bounds: every count and size a file can set (schema.MAX_*).
     "too many lanes": (
         HEAD + '[[phase]]\ntype = "mapping"\nlength_m = 5.0\nwidth_m = 3.0\nlanes = 100000000  # <-\n'
         "speed_mps = 2.0\n" + LAND,
@@ -465,7 +465,7 @@ CSV_CASES = {
     "outside the geofence": ("0,0,0,0\n30,0,350,0 <-\n", "row", "outside the geofence"),
     "underground": ("0,0,0,0\n3,0,0,-3 <-\n", "altitude_m", "at or below ground level"),
     "single row": ("0,0,0,0\n", "row", "at least 2 rows"),
-    # The smooth spline divides by the square of the step: 1e-200 s divided by zero (issue 14).
+    # The smooth spline divides by the square of the step: 1e-200 s divided by zero (found by fuzzing).
     "rows closer than a control step": ("0,0,0,0\n1e-200,0,0,0 <-\n1,0,0,0\n", "t_s", "at least 0.002 s apart"),
 }
 
@@ -492,7 +492,7 @@ def test_phase_written_as_a_plain_table(tmp_path):
     assert "expected [[phase]] tables" in error.message
 
 
-ISSUE_SCHEMA_EXAMPLE = """\
+FIRST_SCHEMA_EXAMPLE = """\
 name = "paper"
 [settings]
 rate_hz = 50
@@ -544,10 +544,10 @@ at_s = 21.0
 """
 
 
-def test_the_issue_schema_example_loads(tmp_path):
-    """The schema of issue 4, verbatim (comments aside): what users' own missions are written to."""
+def test_the_first_schema_example_still_loads(tmp_path):
+    """The first schema's example mission, verbatim (comments aside): what users' own missions were written to."""
     (tmp_path / "figure8.csv").write_text((MISSIONS_DIR / "figure8.csv").read_text())
-    (tmp_path / "example.toml").write_text(ISSUE_SCHEMA_EXAMPLE)
+    (tmp_path / "example.toml").write_text(FIRST_SCHEMA_EXAMPLE)
     plan = load_mission(tmp_path / "example.toml").plan((0.0, 0.0, 0.0))
     assert [phase.type for phase in plan.phases] == [
         "takeoff",

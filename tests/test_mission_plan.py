@@ -206,7 +206,7 @@ LAND = '[[phase]]\ntype = "land"\n'
 
 
 def test_mapping_lanes_step_to_the_right_of_the_heading(tmp_path):
-    # The example: a 5 m x 3 m rectangle, 2 lanes, heading north; then a waypoint.
+    # The schema's example: a 5 m x 3 m rectangle, 2 lanes, heading north; then a waypoint.
     mission = _mission(
         tmp_path,
         TAKEOFF + '[[phase]]\ntype = "mapping"\norigin = [100.0, 0.0, 3.0]\n'

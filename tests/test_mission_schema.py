@@ -1,4 +1,4 @@
-"""missions/README.md's key tables and the loader cannot drift apart (issue 14).
+"""missions/README.md's key tables and the loader cannot drift apart.
 
 The tables are generated from ``annpd_cli/mission/schema.py``, the table the loader reads every key
 through: the first test fails while the README is not what ``python -m annpd_cli.mission.readme``

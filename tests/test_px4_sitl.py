@@ -11,7 +11,7 @@ PX4 boots with its SITL defaults and what a flight without RC needs (``COM_RC_IN
 datalink-loss action, ``COM_RCL_EXCEPT`` 4), without ``.ulg`` logging; ``MAV_TYPE`` stays the
 quadrotor the hexarotor airframe reports, so the motor count must come from ``CA_ROTOR_COUNT``. The
 paper-like mission declares ``CA_FAILURE_MODE = 1`` (PX4 stops an injected motor only then), which
-``annpd fly --set-params`` sets and restores. What must hold is the issue's: every flight exits 0
+``annpd fly --set-params`` sets and restores. What must hold: every flight exits 0
 and lands by touchdown (no AUTO.LAND fallback), ANN-PD and PID_FCU within 1 m of the site, PID_pos
 (the authors' unclamped integrator) within 2 m; PX4's own console says the rotor was stopped.
 """

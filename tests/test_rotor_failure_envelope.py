@@ -1,4 +1,4 @@
-"""A rotor failure costs ANN-PD under a metre (issue 10): each of the six rotors stopped at three
+"""A rotor failure costs ANN-PD under a metre of altitude: each of the six rotors stopped at three
 instants of the paper mission, one at take-off (t = 1 s, the heavy vehicle 0.3 m up and 0.8 m below
 its climbing reference), one in the dash (t = 7 s, about 15 m/s at the tilt limit) and one while
 mapping (the paper's 21 s), on the nominal vehicle and one 25 % heavier, flown over real MAVLink by
@@ -75,7 +75,7 @@ def test_annpd_loses_under_a_metre_for_any_rotor_at_takeoff_in_the_dash_and_whil
 
 
 def test_the_grid_study_fails_every_rotor_at_every_second_on_both_vehicles():
-    """The study file ``annpd sweep`` flies for the full grid loads and spans what issue 10 asks."""
+    """The study file ``annpd sweep`` flies for the full grid loads and spans every rotor, second and mass."""
     study = load_study(GRID)
     assert study.mission_path.resolve() == PAPER
     assert study.controllers == ("annpd", "pid", "fcu")

@@ -1,4 +1,4 @@
-"""A bounded process-level fuzz of the vehicle's two UDP ports (issue 6 item 4).
+"""A bounded process-level fuzz of the vehicle's two UDP ports.
 
 A lockstepping pymavlink client holds the vehicle in an OFFBOARD hover with position setpoints
 while the test sends both ports, between the client's control steps, seeded garbage: random bytes,

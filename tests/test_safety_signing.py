@@ -1,4 +1,4 @@
-"""MAVLink 2 signing end to end (issue 6 item 1): ``annpd`` and the built-in vehicle with one key.
+"""MAVLink 2 signing end to end: ``annpd`` and the built-in vehicle with one key.
 
 Costs about 15 s: one short lockstep flight, two ``annpd fail motor`` runs in parallel that wait
 out their command retries, one 10 s connect timeout of ``--require-signing``.

@@ -1,6 +1,6 @@
 """MAVSDK (the native 4.x package, nothing of ours on the client side) flies ``python -m sim``.
 
-The flow of issue 2's "Done when": connect on the offboard port, health, read MPC_THR_HOVER, arm,
+The flow a MAVSDK user follows: connect on the offboard port, health, read MPC_THR_HOVER, arm,
 attitude offboard climb and hold, stop motor 1 and see its output read zero, land and disarm.
 Real time (``--speed 1``); about 20 s.
 """
