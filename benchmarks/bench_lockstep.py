@@ -2,7 +2,7 @@
 
 Run by hand: ``.venv/bin/python benchmarks/bench_lockstep.py [--hover-s 30] [--rate-hz 50]``.
 
-It measures three things, in vehicle seconds per wall second (and per CPU second of the vehicle's
+It measures four things, in vehicle seconds per wall second (and per CPU second of the vehicle's
 process, which is what a busy shared machine does not distort):
 
 1. ``vehicle alone``: ``Vehicle.step()`` in a loop, armed and hovering (no MAVLink at all);
