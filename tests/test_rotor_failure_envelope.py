@@ -1,4 +1,4 @@
-"""A rotor failure costs ANN-PD under a metre (issue 10): each of the six rotors stopped at three
+"""A rotor failure costs ANN-PD under a metre of altitude: each of the six rotors stopped at three
 instants of the paper mission, one at take-off (t = 1 s, the heavy vehicle 0.3 m up and 0.8 m below
 its climbing reference), one in the dash (t = 7 s, about 15 m/s at the tilt limit) and one while
 mapping (the paper's 21 s), on the nominal vehicle and one 25 % heavier, flown over real MAVLink by
@@ -19,6 +19,7 @@ import re
 from pathlib import Path
 
 import pytest
+from support_files import write_mission
 
 from annpd_cli.flight.job import FlightJob, run_flight_jobs
 from annpd_cli.study.spec import load_study
@@ -39,9 +40,7 @@ def _mission(tmp_path: Path, motor: int, at_s: float, mass_kg: float) -> Path:
     text, motors = re.subn(r"(?m)^motor = 1$", f"motor = {motor}", text)
     text, times = re.subn(r"(?m)^at_s = 21\.0$", f"at_s = {at_s!r}", text)
     assert (masses, motors, times) == (1, 1, 1), "paper.toml's [vehicle] mass or [[event]] changed"
-    path = tmp_path / f"paper-m{motor}-t{at_s:g}-{mass_kg:g}kg.toml"
-    path.write_text(text, encoding="utf-8")
-    return path
+    return write_mission(tmp_path, text, f"paper-m{motor}-t{at_s:g}-{mass_kg:g}kg.toml")
 
 
 def test_annpd_loses_under_a_metre_for_any_rotor_at_takeoff_in_the_dash_and_while_mapping(tmp_path):
@@ -76,7 +75,7 @@ def test_annpd_loses_under_a_metre_for_any_rotor_at_takeoff_in_the_dash_and_whil
 
 
 def test_the_grid_study_fails_every_rotor_at_every_second_on_both_vehicles():
-    """The study file ``annpd sweep`` flies for the full grid loads and spans what issue 10 asks."""
+    """The study file ``annpd sweep`` flies for the full grid loads and spans every rotor, second and mass."""
     study = load_study(GRID)
     assert study.mission_path.resolve() == PAPER
     assert study.controllers == ("annpd", "pid", "fcu")
