@@ -299,8 +299,6 @@ class Vehicle:
             # to stop, the failure detector sees NaN. A motor broken for real stays broken.
             ap.injected_stop_mask = ap.injected_stop_mask | (1 << i) if failed else ap.injected_stop_mask & ~(1 << i)
             self._physics.set_rotor_failed(i, failed or self._motors.kinds[i] is not None)
-        which = "all motors" if instance == 0 else f"motor {instance}"
-        report.text(mavlink.MAV_SEVERITY_INFO, f"Failure injected: {which} {'off' if failed else 'ok'}")
         return CommandResult.ACCEPTED
 
     # -- offboard ------------------------------------------------------------------------------------

@@ -4,7 +4,7 @@ The vehicle is this test's own ``python -m sim`` on free ports; the flight conne
 any PX4 (``--connect``, ``--yes``), and the failure comes from a second process on the vehicle's
 ground-station port, as a user would type it in another terminal. The flight knows nothing of it
 but what the vehicle says and how it flies: its failure monitor must find it (the stopped motor
-output, the model-free detector), at real time, within 2 s of the cut.
+output, its ESC's 0 rpm, the model-free detector), at real time, within 2 s of the cut.
 """
 
 import json
@@ -63,7 +63,9 @@ def test_hover_survives_a_motor_cut_from_another_terminal(tmp_path):
     summary = json.loads(stdout.strip().splitlines()[-1])
     assert summary["failure"] is None  # annpd did not cause it: nothing scripted
     by = {detection["by"]: detection for detection in summary["detection"]["detectors"]}
-    assert set(by) == {"motor_output", "model_free"} and by["motor_output"]["motor"] == 3, by
+    # The stopped rotor's ESC reads 0 rpm while the others turn; the autopilot's output for it is 0.
+    assert set(by) == {"motor_output", "esc_telemetry", "model_free"}, by
+    assert by["motor_output"]["motor"] == 3 and by["esc_telemetry"]["motor"] == 3, by
     assert all(8.0 < detection["t_s"] < cut_by_s + 2.0 for detection in by.values()), (cut_by_s, by)
     rows = read_flight_csv(log_dir / "flight.csv")
     t = rows["t_s"]

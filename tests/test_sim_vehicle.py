@@ -284,6 +284,8 @@ def test_a_scripted_flight_reproduces_its_recorded_digest():
     flies with the paper's MPC_XY_VEL_MAX and MPC_TILTMAX_AIR, once the vehicle's defaults (since
     they became PX4's, 12 m/s and 45°). The rotor drag coefficient became PX4 SITL's iris value
     (1.75e-4, was 5e-5): the fast-flight drag of a real multirotor (docs/vehicle.md, "Parameters").
+    The injected failure no longer announces itself in a STATUSTEXT ("Failure injected: motor 2
+    off"), as PX4 does not: the texts the digests hash changed, the flight did not.
     """
     paper = {"MPC_XY_VEL_MAX": 20.0, "MPC_TILTMAX_AIR": 50.0}
     noisy = VehicleConfig(
@@ -296,6 +298,6 @@ def test_a_scripted_flight_reproduces_its_recorded_digest():
         gust_speed_mps=3.0,
         params=paper,
     )
-    assert _golden_flight(noisy) == "f007509272eee501b9b89a47f96e1bfe1d769e701f60fc339485f91b094ff587"
+    assert _golden_flight(noisy) == "a75682928850ae811b5947599a9cb51bc03525d44d83787184c4b66932659954"
     clean = VehicleConfig(noise=False, wind_speed_mps=3.0, params=paper)
-    assert _golden_flight(clean) == "234013cf5bbfa600adfb92abe9bd5778efe827695df88344c57ba328a43362a2"
+    assert _golden_flight(clean) == "d518ca7b104b3fdab0616248346089bca751d53cd8017a21be14ce9d0654e5a0"
