@@ -8,7 +8,9 @@ that runs this file as a script: it boots PX4 in a fresh working directory (``PX
 ``PX4_SYS_AUTOSTART=10044``, boot parameters as ``PX4_PARAM_NAME=VALUE``, which PX4's rcS sets
 after the airframe file), waits for "Startup script returned successfully", runs the given
 ``annpd`` commands one after the other with the offboard URL filled in, stops PX4 and prints one
-JSON line: each command's exit status, stdout and stderr.
+JSON line: each command's exit status, stdout and stderr. A command may also be a
+:func:`while_flying` pair: a ``fly`` started in the background, and a command run once its log
+reaches a mission time (a user typing ``annpd fail motor 1`` in a second terminal).
 
 PX4's lock file and shell socket (``/tmp/px4_lock-N``, ``/tmp/px4-sock-N``) are shared by every
 network namespace, so the instance N is one whose lock is free.
@@ -67,7 +69,7 @@ def _unshare() -> list[str]:
 
 
 def run_with_px4(
-    commands: list[list[str]], params: dict[str, str] | None = None, timeout_s: float = 600.0
+    commands: list[list[str] | dict[str, object]], params: dict[str, str] | None = None, timeout_s: float = 600.0
 ) -> list[dict[str, object]]:
     """Boot PX4 SITL with boot ``params`` and run each ``annpd`` command (``URL_MARK`` and
     ``GCS_MARK`` in an argument become the URLs) in one private network namespace; returns each
@@ -143,6 +145,56 @@ def _stop(process: subprocess.Popen) -> None:
     stop_process(process, grace_s=STOP_TIMEOUT_S)
 
 
+MISSION_TIME_POLL_S = 0.2
+
+
+def while_flying(fly: list[str], log_root: Path, at_mission_s: float, then: list[str]) -> dict[str, object]:
+    """A command for :func:`run_with_px4`: ``annpd fly`` (``fly``, logging under ``log_root``)
+    in the background, and ``then`` run once the flight's log has reached mission time
+    ``at_mission_s``; their results are given in that order, the second with ``mission_s_after``:
+    the flight's mission time once ``then`` had returned."""
+    return {"fly": fly, "log_root": str(log_root), "at_mission_s": at_mission_s, "then": then}
+
+
+def _mission_time_s(log_root: Path) -> float:
+    """The latest mission time in the newest flight.csv under ``log_root`` (-inf before one)."""
+    logs = sorted(log_root.glob("*/flight.csv")) if log_root.is_dir() else []
+    if not logs:
+        return float("-inf")
+    lines = logs[-1].read_text(errors="replace").splitlines()
+    column = lines[0].split(",").index("t_s") if lines else 0
+    times = [line.split(",")[column] for line in lines[1:] if line.count(",") > column]
+    return max((float(t) for t in times if t), default=float("-inf"))
+
+
+def _run_while_flying(request: dict[str, object], substitute, results: list[dict[str, object]]) -> None:
+    fly = subprocess.Popen(
+        [sys.executable, "-m", "annpd_cli", *substitute(request["fly"])],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        stdin=subprocess.DEVNULL,
+        text=True,
+        cwd=REPO,
+    )
+    log_root = Path(str(request["log_root"]))
+    then_result: dict[str, object] = {"returncode": None, "stdout": "", "stderr": "the flight ended before"}
+    while fly.poll() is None:
+        if _mission_time_s(log_root) >= float(request["at_mission_s"]):  # type: ignore[arg-type]
+            done = subprocess.run(
+                [sys.executable, "-m", "annpd_cli", *substitute(request["then"])],
+                capture_output=True,
+                text=True,
+                stdin=subprocess.DEVNULL,
+                cwd=REPO,
+            )
+            then_result = {"returncode": done.returncode, "stdout": done.stdout, "stderr": done.stderr}
+            then_result["mission_s_after"] = _mission_time_s(log_root)  # it came before this mission time
+            break
+        time.sleep(MISSION_TIME_POLL_S)
+    stdout, stderr = fly.communicate()
+    results += [{"returncode": fly.returncode, "stdout": stdout, "stderr": stderr}, then_result]
+
+
 def _main() -> None:
     request = json.loads(sys.stdin.read())
     px4_dir = Path(request["px4_dir"])
@@ -153,9 +205,16 @@ def _main() -> None:
         px4 = _boot_px4(px4_dir, workdir, instance, request["params"])
         offboard = f"udpin://0.0.0.0:{OFFBOARD_PORT_BASE + instance}"
         gcs = f"udpin://0.0.0.0:{GCS_PORT}"
+
+        def substitute(command: list[str]) -> list[str]:
+            return [arg.replace(URL_MARK, offboard).replace(GCS_MARK, gcs) for arg in command]
+
         try:
             for command in request["commands"]:
-                args = [arg.replace(URL_MARK, offboard).replace(GCS_MARK, gcs) for arg in command]
+                if isinstance(command, dict):
+                    _run_while_flying(command, substitute, results)
+                    continue
+                args = substitute(command)
                 done = subprocess.run(
                     [sys.executable, "-m", "annpd_cli", *args],
                     capture_output=True,

@@ -1,5 +1,7 @@
 """Flights against a real PX4 SITL, opt-in: the SIH hexarotor flies the built-in tests' square and
-the paper's scenario scaled to it, with each controller, rotor 1 stopped in the second.
+the paper's scenario scaled to it, with each controller, rotor 1 stopped in the second; and that
+scenario with nothing scripted, rotor 1 stopped by ``annpd fail motor 1`` from a second terminal
+mid-mapping, which ANN-PD must find itself and divert to the secure site.
 
 Runs when ``PX4_SITL_DIR`` names a PX4-Autopilot checkout built for ``px4_sitl_default`` (SIH
 airframe ``10044_sihsim_hex``) and a private network namespace is possible; otherwise each flight
@@ -13,7 +15,9 @@ quadrotor the hexarotor airframe reports, so the motor count must come from ``CA
 paper-like mission declares ``CA_FAILURE_MODE = 1`` (PX4 stops an injected motor only then), which
 ``annpd fly --set-params`` sets and restores. What must hold: every flight exits 0
 and lands by touchdown (no AUTO.LAND fallback), ANN-PD and PID_FCU within 1 m of the site, PID_pos
-(the authors' unclamped integrator) within 2 m; PX4's own console says the rotor was stopped.
+(the authors' unclamped integrator) within 2 m; PX4's own console says the rotor was stopped. The
+diverting flight: the model-free detector finds the rotor within 2 s of the cut (SIH has no ESC
+telemetry and PX4 flags no motor it stopped on request) and ANN-PD lands within 1.5 m of the site.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ needs_px4 = pytest.mark.skipif(SKIP_REASON is not None, reason=SKIP_REASON or ""
 
 BOOT_PARAMS = {"COM_RC_IN_MODE": "1", "NAV_DLL_ACT": "0", "COM_RCL_EXCEPT": "4", "SDLOG_BACKEND": "0"}
 LANDING_BOUND_M = {"annpd": 1.0, "fcu": 1.0, "pid": 2.0}
+DIVERT_LANDING_BOUND_M = 1.5  # ANN-PD diverting on five rotors to the site
 FLIGHT_TIMEOUT_S = 600.0
 
 
@@ -57,11 +62,12 @@ def _summary(log_dir: Path) -> dict:
     return json.loads(path.read_text())
 
 
-def _check_landed_by_touchdown(flight: dict[str, object], summary: dict, controller: str) -> None:
+def _check_landed_by_touchdown(flight: dict[str, object], summary: dict, bound_m: float) -> None:
+    """The flight exited 0 and landed by touchdown (no AUTO.LAND fallback) within ``bound_m`` of the site."""
     assert flight["returncode"] == 0, f"{flight['stderr']}"
     assert summary["completed"] and summary["landed"] and not summary["crashed"], summary
     assert summary["landing"]["fallback"] is None, summary["landing"]
-    assert summary["landing"]["error_m"] < LANDING_BOUND_M[controller], summary["landing"]
+    assert summary["landing"]["error_m"] < bound_m, summary["landing"]
 
 
 @needs_px4
@@ -71,7 +77,7 @@ def test_the_square_on_px4(controller, tmp_path):
     stderr = str(flight["stderr"])
     # The hexarotor says MAV_TYPE quadrotor; CA_ROTOR_COUNT is the motor count.
     assert "vehicle: 6 motors (CA_ROTOR_COUNT 6)" in stderr
-    _check_landed_by_touchdown(flight, _summary(tmp_path), controller)
+    _check_landed_by_touchdown(flight, _summary(tmp_path), LANDING_BOUND_M[controller])
 
 
 @needs_px4
@@ -80,8 +86,31 @@ def test_the_paper_scaled_to_the_hexarotor_with_rotor_1_stopped(controller, tmp_
     flight, console = _fly_on_px4("sih_paper.toml", controller, tmp_path, "--set-params")
     stderr = str(flight["stderr"])
     summary = _summary(tmp_path)
-    _check_landed_by_touchdown(flight, summary, controller)
+    _check_landed_by_touchdown(flight, summary, LANDING_BOUND_M[controller])
     assert summary["failure"]["motor"] == 1, summary["failure"]
     # PX4 itself stopped the rotor (its control allocator, with the CA_FAILURE_MODE annpd set).
     assert "CMD_INJECT_FAILURE, motor 1 off" in console and "Stopping motors" in console, console[-3000:]
     assert "restored the vehicle's parameters: CA_FAILURE_MODE = 0" in stderr
+
+
+@needs_px4
+def test_a_rotor_stopped_from_a_second_terminal_is_found_and_annpd_diverts_to_the_site(tmp_path):
+    """PX4 says nothing of a motor it stopped on request (SIH: no ESC telemetry, no verdict): the
+    model-free detector must find it, and ANN-PD land at the secure site within 1.5 m."""
+    fly = ["fly", str(MISSIONS / "sih_divert.toml"), "--connect", px4_sitl.URL_MARK, "--yes", "--set-params"]
+    fly += ["--log-dir", str(tmp_path)]
+    cut = ["fail", "motor", "1", "--connect", px4_sitl.GCS_MARK]
+    flight, failure, console = px4_sitl.run_with_px4(
+        [px4_sitl.while_flying(fly, tmp_path, 20.0, cut)], BOOT_PARAMS, timeout_s=FLIGHT_TIMEOUT_S
+    )
+    assert failure["returncode"] == 0 and "ACCEPTED" in str(failure["stdout"]), failure
+    cut_by_s = float(failure["mission_s_after"])  # type: ignore[arg-type]
+    summary = _summary(tmp_path)
+    _check_landed_by_touchdown(flight, summary, DIVERT_LANDING_BOUND_M)
+    assert "CMD_INJECT_FAILURE, motor 1 off" in str(console["px4_log"])
+    assert summary["failure"] is None  # annpd commanded nothing
+    by = {detection["by"]: detection for detection in summary["detection"]["detectors"]}
+    assert "model_free" in by and 20.0 < by["model_free"]["t_s"] < cut_by_s + 2.0, (cut_by_s, by)
+    assert summary["response"]["action"] == "divert", summary["response"]
+    found = {name: round(detection["t_s"], 2) for name, detection in by.items()}
+    print(f"cut before t = {cut_by_s:.2f} s; found at {found}; landing {summary['landing']}")
