@@ -64,28 +64,7 @@ def inject_motor_failure(
     )
     try:
         link.wait_heartbeat(timeout_s)
-        names = ("CA_ROTOR_COUNT", "MAV_TYPE", "SYS_FAILURE_EN", "CA_FAILURE_MODE")
-        values = {name: float(value) for name, value in link.params.read(names, timeout_s=2.0).items()}
-        heartbeat = link.messages.get("HEARTBEAT")
-        vehicle = VehicleLimits.from_params(values, heartbeat.type if heartbeat is not None else None)
-        if vehicle.motors is not None and motor > vehicle.motors:
-            raise MotorNotOnVehicle(
-                f"motor {motor}: sysid {link.target_system} has {vehicle.motors} motors ({vehicle.motors_from})"
-            )
-        if vehicle.motors is None:
-            warn(f"cannot tell how many motors sysid {link.target_system} has ({vehicle.motors_from})")
-        if "SYS_FAILURE_EN" in values and not vehicle.failure_injection:
-            raise FailureRefused(
-                f"SYS_FAILURE_EN is 0 on sysid {link.target_system}: set it to 1 "
-                "(PX4 shell: param set SYS_FAILURE_EN 1; PX4 reads it at boot) and try again"
-            )
-        if "SYS_FAILURE_EN" not in values:
-            warn("could not read SYS_FAILURE_EN; sending the command anyway")
-        if not restore and "CA_FAILURE_MODE" in values and vehicle.failure_mode == 0 and not is_builtin_vehicle(link):
-            warn(
-                "CA_FAILURE_MODE is 0: PX4 acknowledges the failure but keeps the motor running; "
-                "set CA_FAILURE_MODE 1 to really stop it"
-            )
+        _check_vehicle(link, motor, restore, warn)
         failure_type = mavlink.FAILURE_TYPE_OK if restore else mavlink.FAILURE_TYPE_OFF
         result = link.commands.run(
             mavlink.MAV_CMD_INJECT_FAILURE, mavlink.FAILURE_UNIT_SYSTEM_MOTOR, failure_type, motor
@@ -97,6 +76,33 @@ def inject_motor_failure(
         return f"motor {motor} {action}: sysid {link.target_system} answered ACCEPTED"
     finally:
         link.close()
+
+
+def _check_vehicle(link: Link, motor: int, restore: bool, warn: Callable[[str], None]) -> None:
+    """Read the vehicle's motor count and failure-injection parameters: raise where the command
+    cannot work (:class:`MotorNotOnVehicle`, :class:`FailureRefused`), ``warn`` where it may not."""
+    names = ("CA_ROTOR_COUNT", "MAV_TYPE", "SYS_FAILURE_EN", "CA_FAILURE_MODE")
+    values = {name: float(value) for name, value in link.params.read(names, timeout_s=2.0).items()}
+    heartbeat = link.messages.get("HEARTBEAT")
+    vehicle = VehicleLimits.from_params(values, heartbeat.type if heartbeat is not None else None)
+    if vehicle.motors is not None and motor > vehicle.motors:
+        raise MotorNotOnVehicle(
+            f"motor {motor}: sysid {link.target_system} has {vehicle.motors} motors ({vehicle.motors_from})"
+        )
+    if vehicle.motors is None:
+        warn(f"cannot tell how many motors sysid {link.target_system} has ({vehicle.motors_from})")
+    if "SYS_FAILURE_EN" in values and not vehicle.failure_injection:
+        raise FailureRefused(
+            f"SYS_FAILURE_EN is 0 on sysid {link.target_system}: set it to 1 "
+            "(PX4 shell: param set SYS_FAILURE_EN 1; PX4 reads it at boot) and try again"
+        )
+    if "SYS_FAILURE_EN" not in values:
+        warn("could not read SYS_FAILURE_EN; sending the command anyway")
+    if not restore and "CA_FAILURE_MODE" in values and vehicle.failure_mode == 0 and not is_builtin_vehicle(link):
+        warn(
+            "CA_FAILURE_MODE is 0: PX4 acknowledges the failure but keeps the motor running; "
+            "set CA_FAILURE_MODE 1 to really stop it"
+        )
 
 
 def is_builtin_vehicle(link: Link) -> bool:
