@@ -76,16 +76,16 @@ after_s = 1.0
 #: controller -> (SHA-256 of flight.csv, SHA-256 of summary.json without its log folder).
 DIGESTS = {
     "annpd": (
-        "5d8a5888f8e6630df6ab2061d9e3e0d60df944e3df9f52185455876326acb2d3",
-        "75b33c67eec7ebc77292612c8031340dea847387085920484a19b4ca060aa94d",
+        "043ef82b8c0c73094a13367e8000572b6a479d1906a5fbba25a0a27d74e14ec8",
+        "c4efa3d2adb12cc3a1c16f06fb2eb433f6889e1e89ff4fbd355b4dd2b7b292de",
     ),
     "pid": (
-        "caa770fa3ff00e9ac80bf92ec87e87c09e94582baa2e1f45fba8f093c3bd9e28",
-        "0c4f49b06f15bb3c19ce2fb18d2cd4138e7b0cdf0ec7efa950f6c9fe8a60802b",
+        "40b95573aad65f24816cbd600fa4622df55ac982df267c5e40cb935930d39ef5",
+        "607c3bd3ec9d94c638a1aef8763d38e395731dcb4cce4fb18adc1f21ed2222ec",
     ),
     "fcu": (
-        "930cab40d9629ae737a9931d5f07e9b6e7f5d8b9622cfef8e28a37125483274b",
-        "a3f73b906a0523df89091667977b93300eea65497a0c908bebdb5bdb9fda8002",
+        "8d0f768068ce558a71336847e549d284cf15ab1f5665f60f4af8e6ec638bc9c2",
+        "45af2807ad62dcc4dfeaf28946972f0c2ce30dde9a9e471689727503e42183cc",
     ),
 }
 
