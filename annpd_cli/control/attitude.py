@@ -55,11 +55,12 @@ class AccelerationToAttitude:
         "_hover_thrust",
         "_small_angle",
         "_tan_tilt_max",
-        "_thrust_limited",
         "_thrust_max",
         "_thrust_min",
-        "_tilt_limited",
+        "_tilt_cut_x",
+        "_tilt_cut_y",
         "_tilt_max_rad",
+        "_vertical_cut",
     )
 
     def __init__(self, hover_thrust: float, params: AttitudeParams = _DEFAULT_PARAMS) -> None:
@@ -83,8 +84,9 @@ class AccelerationToAttitude:
         self._f_up_min_mps2 = 0.0
         self._f_max_mps2 = 0.0
         self.set_hover_thrust(hover_thrust)
-        self._tilt_limited = False
-        self._thrust_limited = False
+        self._tilt_cut_x = 0
+        self._tilt_cut_y = 0
+        self._vertical_cut = 0
 
     @property
     def hover_thrust(self) -> float:
@@ -116,12 +118,20 @@ class AccelerationToAttitude:
     @property
     def tilt_limited(self) -> bool:
         """True if the last ``compute`` cut the horizontal acceleration (tilt or thrust limit)."""
-        return self._tilt_limited
+        return self._tilt_cut_x != 0 or self._tilt_cut_y != 0
 
     @property
     def thrust_limited(self) -> bool:
         """True if the last ``compute`` clipped the collective thrust to its limits."""
-        return self._thrust_limited
+        return self._vertical_cut != 0
+
+    @property
+    def cut_ned(self) -> tuple[int, int, int]:
+        """Per NED axis, the side on which the last ``compute`` cut the desired acceleration: −1
+        where it wanted more than the limits give towards −axis, +1 towards +axis, 0 uncut. On z,
+        −1 is an upward demand beyond ``thrust_max``, +1 a downward one below ``thrust_min``; on x
+        and y, the sign of a component the tilt (or thrust) limit shortened."""
+        return (self._tilt_cut_x, self._tilt_cut_y, self._vertical_cut)
 
     def compute(self, ax: float, ay: float, az: float, yaw_rad: float) -> tuple[Quaternion, float]:
         """Return (q_wxyz, thrust) for the desired NED acceleration (m/s²) and yaw (rad)."""
@@ -144,8 +154,8 @@ class AccelerationToAttitude:
             # level flight at the tilt limit (below 1 g the tilt cone is the tighter bound).
             room_sq = self._f_level_tilt_sq_mps4 - f_up * f_up
             f_h_max = min(f_h_max, math.sqrt(room_sq)) if room_sq > 0.0 else 0.0
-        self._tilt_limited = f_h > f_h_max
-        if self._tilt_limited:
+        self._set_tilt_cut(f_h > f_h_max, ax, ay)
+        if f_h > f_h_max:
             # Normalise by the larger component first: exact even when hypot overflowed.
             m = max(abs(ax), abs(ay))
             ux, uy = ax / m, ay / m
@@ -155,7 +165,7 @@ class AccelerationToAttitude:
         f_total = math.hypot(f_h, f_up)
         thrust = self._hover_thrust * f_total / GRAVITY_MPS2
         thrust = min(max(thrust, self._thrust_min), self._thrust_max)
-        self._thrust_limited = f_up != f_up_wanted
+        self._vertical_cut = -1 if f_up < f_up_wanted else (1 if f_up > f_up_wanted else 0)
         inv = 1.0 / f_total
         return _body_z_to_quaternion(-ax * inv, -ay * inv, f_up * inv, yaw_rad), thrust
 
@@ -167,13 +177,23 @@ class AccelerationToAttitude:
         roll_wanted = (-ax * s + ay * c) / GRAVITY_MPS2
         pitch = min(max(pitch_wanted, -lim), lim)
         roll = min(max(roll_wanted, -lim), lim)
-        self._tilt_limited = pitch != pitch_wanted or roll != roll_wanted
+        self._set_tilt_cut(pitch != pitch_wanted or roll != roll_wanted, ax, ay)
         thrust_wanted = (
             self._hover_thrust * (1.0 - az / GRAVITY_MPS2) * (1.0 / math.cos(roll) + 1.0 / math.cos(pitch) - 1.0)
         )
         thrust = min(max(thrust_wanted, self._thrust_min), self._thrust_max)
-        self._thrust_limited = thrust != thrust_wanted
+        # More thrust than the maximum is an upward (−z) demand cut.
+        self._vertical_cut = -1 if thrust < thrust_wanted else (1 if thrust > thrust_wanted else 0)
         return euler_to_quaternion(roll, pitch, yaw_rad), thrust
+
+    def _set_tilt_cut(self, cut: bool, ax: float, ay: float) -> None:
+        """Record the sides of a horizontal cut: those of the desired components."""
+        if cut:
+            self._tilt_cut_x = 1 if ax > 0.0 else (-1 if ax < 0.0 else 0)
+            self._tilt_cut_y = 1 if ay > 0.0 else (-1 if ay < 0.0 else 0)
+        else:
+            self._tilt_cut_x = 0
+            self._tilt_cut_y = 0
 
 
 def _body_z_to_quaternion(bz0: float, bz1: float, bz2: float, yaw_rad: float) -> Quaternion:

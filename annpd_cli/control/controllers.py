@@ -141,10 +141,13 @@ class _AccelerationController(ABC):
         setpoint = self._step(t_s, reference, estimate)
         # A thrust at a limit says little about the hover thrust: the autopilot's allocator then
         # often gives less (PX4's own estimator takes the allocated thrust, which we cannot see).
+        # At the maximum, though, a vehicle that does not climb as predicted is weaker than the
+        # estimate says, which is worth learning (HoverThrustEstimator.set_commanded_thrust).
         thrust = setpoint.thrust
         mapper = self._mapper
-        at_limit = thrust is None or not mapper.thrust_min < thrust < mapper.thrust_max
-        self._hover.set_commanded_thrust(None if at_limit else thrust, estimate.attitude_q_wxyz)
+        at_minimum = thrust is None or thrust <= mapper.thrust_min
+        at_maximum = thrust is not None and thrust >= mapper.thrust_max
+        self._hover.set_commanded_thrust(None if at_minimum else thrust, estimate.attitude_q_wxyz, at_maximum)
         return setpoint
 
     def _step(self, t_s: float, reference: Reference, estimate: Estimate) -> Setpoint:
@@ -226,12 +229,13 @@ class AnnPdController(_AccelerationController):
 
     Three independent networks (x, y, z NED), as the authors' code (their yaw network is
     commented out). ``seed`` fixes the networks' initial weights (one child stream per axis).
-    By default the networks keep learning while the tilt or thrust limit saturates the output, as
-    the authors' code does, and the weight bound caps that windup; ``learn_while_saturated=False``
-    (``AnnParams``) pauses learning instead.
+    What a network does while the attitude mapping cuts its axis' output is ``AnnParams.at_limit``
+    (``gains.AT_LIMIT_MODES``): the horizontal networks go on learning at the tilt limit, as the
+    authors' code does (the weight bound caps that windup); the vertical one takes no step further
+    into the thrust limit.
     """
 
-    __slots__ = ("_ann", "_learn_xy_saturated", "_learn_z_saturated", "_pd")
+    __slots__ = ("_ann", "_at_limit", "_pd")
 
     def __init__(self, hover_thrust: float, gains: AnnPdGains | None = None, seed: int | None = None) -> None:
         gains = gains or AnnPdGains()
@@ -243,8 +247,7 @@ class AnnPdController(_AccelerationController):
 
         seed_x, seed_y, seed_z = np.random.SeedSequence(seed).spawn(3)
         self._ann = (_make_ann(gains.ann_xy, seed_x), _make_ann(gains.ann_xy, seed_y), _make_ann(gains.ann_z, seed_z))
-        self._learn_xy_saturated = gains.ann_xy.learn_while_saturated
-        self._learn_z_saturated = gains.ann_z.learn_while_saturated
+        self._at_limit = (gains.ann_xy.at_limit, gains.ann_xy.at_limit, gains.ann_z.at_limit)
 
     def reset(self) -> None:
         """Learn from scratch: α = α0 and the seeded initial weights on every axis."""
@@ -260,14 +263,14 @@ class AnnPdController(_AccelerationController):
         if not _all_finite(ex, ey, ez, edx, edy, edz, upx, upy, upz):
             return None
         nx, ny, nz = self._ann
-        # Conditional learning looks at the previous output (this sample's is not known before
-        # the networks have run); dt = 0 evaluates a network without a learning step.
-        mapper = self._mapper
-        dt_xy = 0.0 if not self._learn_xy_saturated and mapper.tilt_limited else dt_s
-        dt_z = 0.0 if not self._learn_z_saturated and mapper.thrust_limited else dt_s
-        uax = nx.update(ex, edx, upx, dt_xy)
-        uay = ny.update(ey, edy, upy, dt_xy)
-        uaz = nz.update(ez, edz, upz, dt_z)
+        # The limits of the previous output decide (this sample's is not known before the networks
+        # have run). A step of eq 25 moves u = u_PD − u_ANN by α·sign(u_PD)·dt; dt = 0 evaluates
+        # a network without a learning step.
+        cx, cy, cz = self._mapper.cut_ned
+        mx, my, mz = self._at_limit
+        uax = nx.update(ex, edx, upx, _step_dt(mx, cx, upx, dt_s))
+        uay = ny.update(ey, edy, upy, _step_dt(my, cy, upy, dt_s))
+        uaz = nz.update(ez, edz, upz, _step_dt(mz, cz, upz, dt_s))
         return (
             upx - uax,
             upy - uay,
@@ -276,6 +279,17 @@ class AnnPdController(_AccelerationController):
             (uax, uay, uaz),
             (nx.alpha, ny.alpha, nz.alpha),
         )
+
+
+def _step_dt(at_limit: str, cut: int, push: float, dt_s: float) -> float:
+    """The time step an axis' learning or integrator takes (0: none), given ``at_limit``
+    (``gains.AT_LIMIT_MODES``), the side its output was cut on (``AccelerationToAttitude.cut_ned``)
+    and ``push``, whose sign is the way the step would move the output."""
+    if cut == 0 or at_limit == "continue":
+        return dt_s
+    if at_limit == "pause" or (push > 0.0 if cut > 0 else push < 0.0):
+        return 0.0
+    return dt_s
 
 
 def _make_ann(params: AnnParams, seed: np.random.SeedSequence) -> SlidingModeANN:
@@ -297,9 +311,11 @@ class PidPosController(_AccelerationController):
     """PID_pos (the paper's first baseline): per axis u = kp·e + ki·∫e dt + kd·ė with its own
     gains (by default the same kp, kd as ANN-PD's PD part, as in the paper), the same attitude
     mapping, and ``gains.integrator`` ("unclamped", the faithful default, "clamped" or "none").
-    ``u_pd`` in the setpoint is the whole PID output."""
+    At the mapping's limits the integrators do what ``gains.xy_at_limit`` and ``gains.z_at_limit``
+    say: the horizontal ones go on, as the authors'; the vertical one does not integrate further
+    into the thrust limit. ``u_pd`` in the setpoint is the whole PID output."""
 
-    __slots__ = ("_pid",)
+    __slots__ = ("_at_limit", "_pid")
 
     def __init__(self, hover_thrust: float, gains: PidPosGains | None = None) -> None:
         gains = gains or PidPosGains()
@@ -310,6 +326,7 @@ class PidPosController(_AccelerationController):
             PidAxis(gains.xy, gains.integrator, limit),
             PidAxis(gains.z, gains.integrator, limit),
         )
+        self._at_limit = (gains.xy_at_limit, gains.xy_at_limit, gains.z_at_limit)
 
     def reset(self) -> None:
         """Forget time and the integrals."""
@@ -323,7 +340,12 @@ class PidPosController(_AccelerationController):
         if not _all_finite(ex, ey, ez, edx, edy, edz):
             return None
         px, py, pz = self._pid
-        ux, uy, uz = px.update(ex, edx, dt_s), py.update(ey, edy, dt_s), pz.update(ez, edz, dt_s)
+        # The integral's step ki·e·dt moves the output the way of e; the previous output's cut decides.
+        cx, cy, cz = self._mapper.cut_ned
+        mx, my, mz = self._at_limit
+        ux = px.update(ex, edx, _step_dt(mx, cx, ex, dt_s))
+        uy = py.update(ey, edy, _step_dt(my, cy, ey, dt_s))
+        uz = pz.update(ez, edz, _step_dt(mz, cz, ez, dt_s))
         if not _all_finite(ux, uy, uz):
             return None
         return ux, uy, uz, (ux, uy, uz), None, None

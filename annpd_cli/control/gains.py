@@ -64,6 +64,18 @@ _Z_MPS2_PER_U = GRAVITY_MPS2 / (7.0 * _AUTHORS_HOVER_THRUST)
 _CODE_TIME_PER_REAL_TIME = 100.0 * 1e-3  # 100 Hz odometry × the hard-coded dt of 1 ms
 _ANN_XY_WEIGHT_MAX_MPS2 = 2.0  # the scenario's steady disturbance with a margin (docs/gains.md)
 
+AT_LIMIT_MODES = ("continue", "pause", "conditional")
+"""What an axis' learning (ANN-PD's network) or integrator (PID_pos) does while the attitude mapping
+cuts that axis' output at a limit (tilt for x and y, collective thrust for z):
+
+- "continue": go on as if the output were delivered (the authors' code; eq 25 assumes it is);
+- "pause": no step at all while the previous output was cut;
+- "conditional": no step that would push the output further into the limit, as PX4's
+  ``PositionControl`` stops its vertical velocity integrator at a thrust limit; a step back out of
+  it is taken. A network's learning rate α does not grow during a skipped step either.
+
+docs/controller.md, "At the thrust limit", says why the vertical channels default to "conditional"."""
+
 ANN_WEIGHT_INIT_MAX = 1e-3
 """Initial weights are drawn from U[0, 1e-3) m/s², the authors' ``rand()`` range: learning starts
 from (almost) nothing."""
@@ -112,11 +124,9 @@ class AnnParams:
     hidden: str = "code"
     """Hidden layer: "code" (the authors': v_ji = 1, σ = saturation, so h̄ ≡ 1/n2) or
     "logistic" (eq 17 with a logistic σ and fixed seeded v_ji ~ U[−1, 1])."""
-    learn_while_saturated: bool = True
-    """True = faithful (the authors' code learns whatever the output limits do); False =
-    conditional learning: no step of eq 25 while the attitude mapping's tilt limit (horizontal
-    networks) or thrust limit (vertical network) cut the previous output (docs/controller.md,
-    "Pitfalls and how they are handled")."""
+    at_limit: str = "continue"
+    """What learning does while the mapping cuts this axis' output (``AT_LIMIT_MODES``):
+    "continue" (the authors'), "pause" or "conditional"."""
 
 
 ANN_XY_DEFAULT = AnnParams(
@@ -132,8 +142,10 @@ ANN_Z_DEFAULT = AnnParams(
     gamma_per_s2=_CODE_TIME_PER_REAL_TIME**2 * _AUTHORS_GAMMA,
     alpha_max_mps3=_CODE_TIME_PER_REAL_TIME * _AUTHORS_ALPHA_MAX * _Z_MPS2_PER_U,
     weight_max_mps2=GRAVITY_MPS2,
+    at_limit="conditional",
 )
-"""Vertical ANN: α0 = 0.040 m/s³, γ = 0.01 s⁻², α ≤ 4.0 m/s³, |w| ≤ g."""
+"""Vertical ANN: α0 = 0.040 m/s³, γ = 0.01 s⁻², α ≤ 4.0 m/s³, |w| ≤ g, no learning step further
+into the thrust limit (the authors' ``at_limit = "continue"`` winds up on a crippled vehicle)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -188,6 +200,11 @@ class PidPosGains:
     integrator: str = "unclamped"
     integral_limit_mps2: float = GRAVITY_MPS2 * math.tan(TILT_MAX_DEFAULT_RAD)
     """Bound on |ki·∫e| for the "clamped" integrator, m/s² (what the tilt limit can deliver)."""
+    xy_at_limit: str = "continue"
+    """What the horizontal integrators do at the tilt limit (``AT_LIMIT_MODES``); the authors'."""
+    z_at_limit: str = "conditional"
+    """What the vertical integrator does at the thrust limit (``AT_LIMIT_MODES``): no integration
+    further into it, as PX4's vertical velocity integrator (the authors' "continue" winds up)."""
     attitude: AttitudeParams = field(default_factory=AttitudeParams)
 
 

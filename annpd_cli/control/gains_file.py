@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, TypeVar
 from annpd_cli.control.ann import HIDDEN_LAYERS, SlidingModeANN
 from annpd_cli.control.attitude import MAPPINGS, AccelerationToAttitude
 from annpd_cli.control.gains import (
+    AT_LIMIT_MODES,
     GAINS_BY_CONTROLLER,
     AnnParams,
     AttitudeParams,
@@ -71,7 +72,14 @@ _SHARED_KEYS = ("xy", "z", "ann_xy", "ann_z", "attitude", "integrator", "integra
 _SHARED_ANNPD_KEYS = ("xy", "z", "ann_xy", "ann_z", "attitude")
 _SHARED_PID_KEYS = ("xy", "z", "integrator", "integral_limit_mps2", "attitude")
 # Fields whose value is one of a fixed set of names.
-_CHOICES = {"integrator": INTEGRATORS, "mapping": MAPPINGS, "hidden": HIDDEN_LAYERS}
+_CHOICES = {
+    "integrator": INTEGRATORS,
+    "mapping": MAPPINGS,
+    "hidden": HIDDEN_LAYERS,
+    "at_limit": AT_LIMIT_MODES,
+    "xy_at_limit": AT_LIMIT_MODES,
+    "z_at_limit": AT_LIMIT_MODES,
+}
 # A hover thrust inside PX4's MPC_THR_HOVER range, only to dry-build the attitude mapping.
 _CHECK_HOVER_THRUST = 0.5
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
