@@ -64,6 +64,7 @@ COMPILED_GROUPS: dict[str, list[str]] = {
         "sim/mavlink/endpoint.py",
         "sim/mavlink/framing.py",
         "sim/mavlink/ftp.py",
+        "sim/mavlink/gcs_heartbeat.py",
         "sim/mavlink/link.py",
         "sim/mavlink/link_monitor.py",
         "sim/mavlink/messages.py",
@@ -84,8 +85,19 @@ COMPILED_GROUPS: dict[str, list[str]] = {
         "annpd_cli/control/gains.py",
         "annpd_cli/control/hover_thrust.py",
         "annpd_cli/control/pid.py",
+        "annpd_cli/flight/control_step.py",
+        "annpd_cli/flight/events.py",
+        "annpd_cli/flight/landing.py",
         "annpd_cli/flight/runner.py",
+        "annpd_cli/flight/snapshot.py",
+        "annpd_cli/flight/status_reader.py",
+        "annpd_cli/link/commands.py",
         "annpd_cli/link/connection.py",
+        "annpd_cli/link/modes.py",
+        "annpd_cli/link/params.py",
+        "annpd_cli/link/setpoints.py",
+        "annpd_cli/link/system.py",
+        "annpd_cli/link/telemetry.py",
         "annpd_cli/mission/model.py",
         "annpd_cli/mission/plan.py",
         "annpd_cli/mission/profile.py",
@@ -116,7 +128,7 @@ REASON = {reason!r}
 #: Unique to this build: what a warning about it was already given for.
 BUILD_ID = {build_id!r}
 #: Module name -> SHA-256 of the source that was compiled.
-SOURCES = {sources!r}
+SOURCES: dict[str, str] = {sources!r}
 source_reason = REASON
 
 

@@ -15,8 +15,8 @@ from typing import Any
 
 from rich.table import Table
 
+from .control.names import CONTROLLER_IDS, controller_label
 from .flight.job import FlightJob, FlightResult, run_flight_jobs
-from .report.flights import CONTROLLER_NAMES
 
 # Table 1 of the paper (real flights, one run each): MAE (m), max speed (m/s), max acceleration (m/s²).
 PAPER_TABLE1 = {
@@ -55,62 +55,59 @@ class CompareError(ValueError):
     """Bad compare arguments; the message is one line."""
 
 
-def parse_seeds(text: str) -> list[int]:
-    """Seeds from ``"1-10"``, ``"3"`` or ``"1,4,7-9"``.
+def default_out_dir(mission_name: str) -> Path:
+    """Where ``annpd compare`` writes without ``--out``: ``logs/compare-<mission>``."""
+    return Path("logs") / f"compare-{mission_name}"
+
+
+def parse_seeds(text: str, option: str | None = "--seeds") -> list[int]:
+    """Seeds from ``"1-10"``, ``"3"`` or ``"1,4,7-9"``; an error names ``option`` and the text
+    (None: the text alone, for a file's field that names itself).
 
     Raises:
         CompareError: not of that form, or empty.
     """
+    named = f"{option} {text!r}" if option else repr(text)
     seeds: list[int] = []
     for part in text.split(","):
         first, dash, last = part.strip().partition("-")
         try:
             low, high = int(first), int(last if dash else first)
         except ValueError:
-            raise CompareError(f"--seeds {text!r}: use a list such as 1-10 or 1,3,5") from None
+            raise CompareError(f"{named}: use a list such as 1-10 or 1,3,5") from None
         if high < low:
-            raise CompareError(f"--seeds {text!r}: range {part.strip()!r} runs backwards")
+            raise CompareError(f"{named}: range {part.strip()!r} runs backwards")
         seeds.extend(range(low, high + 1))
     return list(dict.fromkeys(seeds))
 
 
-def parse_gains_options(
-    values: Sequence[str], controllers: Sequence[str], warn: Callable[[str], None] | None = None
-) -> dict[str, Path]:
+def parse_gains_options(values: Sequence[str], controllers: Sequence[str]) -> dict[str, Path]:
     """The gains file of each controller from ``--gains`` values, each file read and checked once.
 
-    A value is ``CONTROLLER=FILE`` (that controller's gains file) or a bare ``FILE``: a file that
-    names its controller is for that controller; a file of the former shared format (no
-    ``controller`` key) is for every controller flown, each reading its part, as before per-controller
-    gains files (``control.gains_file``).
+    A value is ``CONTROLLER=FILE`` (that controller's gains file) or a bare ``FILE``, for the
+    controller the file names (``control.gains_file``).
 
     Raises:
-        CompareError: an unknown controller or one not among ``controllers``, two files for one
-            controller, or a bad gains file (its own one-line error).
+        CompareError: a controller not among ``controllers``, or two files for one controller.
+        GainsError: a bad gains file, or one of another controller than ``CONTROLLER=``.
     """
-    from .control import CONTROLLER_NAMES, GainsError, load_gains, load_gains_file
+    from .control import controller_of, load_gains, load_gains_file
 
     chosen: dict[str, Path] = {}
     for value in values:
         name, equals, rest = value.partition("=")
-        try:
-            if equals and name in CONTROLLER_NAMES:
-                path = Path(rest)
-                load_gains(path, name, warn)
-                targets = [name]
-            else:
-                path = Path(value)
-                covered = load_gains_file(path, warn)
-                shared = len(covered) > 1
-                targets = [c for c in controllers if c in covered] if shared else list(covered)
-        except GainsError as exc:
-            raise CompareError(str(exc)) from None
-        for controller in targets:
-            if controller not in controllers:
-                raise CompareError(f"--gains {value}: {controller} is not among the controllers flown")
-            if controller in chosen:
-                raise CompareError(f"--gains {value}: {controller} already has {chosen[controller]}")
-            chosen[controller] = path
+        if equals and name in CONTROLLER_IDS:
+            path = Path(rest)
+            load_gains(path, name)
+            controller = name
+        else:
+            path = Path(value)
+            controller = controller_of(load_gains_file(path))
+        if controller not in controllers:
+            raise CompareError(f"--gains {value}: {controller} is not among the controllers flown")
+        if controller in chosen:
+            raise CompareError(f"--gains {value}: {controller} already has {chosen[controller]}")
+        chosen[controller] = path
     return chosen
 
 
@@ -256,7 +253,7 @@ def compare_table(result: dict[str, Any]) -> Table:
     table = Table(title=f"{result['mission']}: {len(result['seeds'])} seeds, mean ± std")
     table.add_column("metric")
     for controller in controllers:
-        table.add_column(CONTROLLER_NAMES.get(controller, controller), justify="right")
+        table.add_column(controller_label(controller), justify="right")
         table.add_column("paper", justify="right", style="dim")
     for key, label, unit, _ in METRICS:
         cells = []
