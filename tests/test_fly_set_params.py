@@ -14,10 +14,10 @@ from __future__ import annotations
 import re
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 from support_cli import ANNPD, REPO
+from support_files import write_mission
 from support_vehicle import mavlink_client, mavutil, say_hello, start_vehicle, wait_message
 
 # PX4's defaults, which the built-in vehicle boots with (MPC_XY_VEL_MAX, MPC_Z_VEL_MAX_DN).
@@ -46,12 +46,11 @@ type = "land"
 """
 EXIT_INTERRUPTED = 130
 EXIT_LINK_LOST = 3
+HEARTBEAT_TIMEOUT_S = 1.5  # annpd_cli.link.Link's
 
 
 def _mission(directory: Path, hover_s: float = 2.0) -> Path:
-    path = directory / "needs_params.toml"
-    path.write_text(MISSION_TOML.replace("HOVER_S", f"{hover_s:.1f}"))
-    return path
+    return write_mission(directory, MISSION_TOML.replace("HOVER_S", f"{hover_s:.1f}"), "needs_params.toml")
 
 
 def _fly_command(vehicle, mission: Path, log_dir: Path, *extra: str) -> list[str]:
@@ -129,8 +128,9 @@ def test_differences_are_shown_and_set_only_with_set_params_then_restored(tmp_pa
 
 
 def _start_flight(vehicle, mission: Path, log_dir: Path) -> tuple[subprocess.Popen, list[str]]:
-    """annpd fly --set-params in the background, returned once it says it is flying, with the
-    progress lines (stderr) read so far."""
+    """annpd fly --set-params in the background, returned once it says the hover began (the
+    takeoff is over in mission time, which is vehicle time: airborne), with the progress lines
+    (stderr) read so far."""
     process = subprocess.Popen(
         _fly_command(vehicle, mission, log_dir, "--set-params"),
         cwd=REPO,
@@ -142,17 +142,16 @@ def _start_flight(vehicle, mission: Path, log_dir: Path) -> tuple[subprocess.Pop
     said = []
     for line in process.stderr:
         said.append(line)
-        if line.startswith("armed in OFFBOARD"):
+        if "phase 2/3 hover" in line:
             return process, said
     process.wait(10)
-    raise AssertionError(f"annpd fly did not arm: {''.join(said)}")
+    raise AssertionError(f"annpd fly did not reach the hover: {''.join(said)}")
 
 
 def test_ctrl_c_restores_the_parameters(tmp_path):
     mission = _mission(tmp_path, hover_s=20.0)
     with start_vehicle("--seed", "1", speed="1") as vehicle:
         process, _ = _start_flight(vehicle, mission, tmp_path / "logs")
-        time.sleep(3.0)  # climbing
         process.send_signal(signal.SIGINT)
         _, stderr = process.communicate(timeout=60)
         assert process.returncode == EXIT_INTERRUPTED, stderr
@@ -165,19 +164,22 @@ def test_a_link_lost_for_good_names_the_values_to_set_again(tmp_path):
     mission = _mission(tmp_path, hover_s=20.0)
     with start_vehicle("--seed", "1", speed="1") as vehicle:
         process, said = _start_flight(vehicle, mission, tmp_path / "logs")
-        time.sleep(3.0)
         vehicle.process.send_signal(signal.SIGSTOP)  # silent until annpd has given up
         try:
             _, stderr = process.communicate(timeout=60)
         finally:
             vehicle.process.send_signal(signal.SIGCONT)
         assert process.returncode == EXIT_LINK_LOST, stderr
-        assert re.search(
+        line = re.search(
             r"^warning: could not restore the vehicle's parameters \(heartbeat lost: nothing from the vehicle for "
-            r"1\.\d s\): set MPC_Z_VEL_MAX_DN = 1\.5, MPC_XY_VEL_MAX = 12 again by hand$",
+            r"(\d+\.\d) s\): set MPC_Z_VEL_MAX_DN = 1\.5, MPC_XY_VEL_MAX = 12 again by hand$",
             stderr,
             re.MULTILINE,
-        ), stderr
+        )
+        assert line is not None, stderr
+        # The silence annpd saw: its heartbeat timeout, or more on a loaded machine (it looks every
+        # 50 ms, when it gets to run).
+        assert float(line[1]) >= HEARTBEAT_TIMEOUT_S, stderr
         assert "restored the" not in stderr and "set for this flight" in "".join(said)
         # What the line says: the vehicle still holds the flight's values.
         assert _vehicle_params(vehicle, ["MPC_XY_VEL_MAX"]) == {"MPC_XY_VEL_MAX": 20.0}

@@ -9,14 +9,14 @@ its geofence lands, and the line says what the heartbeat showed.
 from __future__ import annotations
 
 import re
-import threading
-import time
 
+from support_autopilot import ScriptedAutopilot
 from support_cli import REPO, annpd
-from support_vehicle import mavlink, mavutil, start_vehicle
+from support_vehicle import mavlink, start_vehicle
 
+from annpd_cli.flight.session import _gps_healthy
 from annpd_cli.link import Link, change_mode, px4
-from annpd_cli.link.mode_change import ATTEMPTS, CONFIRM_S
+from annpd_cli.link.mode_change import ATTEMPTS, CONFIRM_S, TEXT_WAIT_S, ModeChange
 
 
 def _link_to(vehicle) -> Link:
@@ -50,8 +50,8 @@ def test_offboard_without_setpoints_is_refused_in_the_air():
     with start_vehicle("--seed", "1", speed="1") as vehicle:
         link = _link_to(vehicle)
         try:
-            link.wait_until(lambda: "LOCAL_POSITION_NED" in link.messages, 5.0, "a position")
-            time.sleep(1.5)  # five GPS fixes make the estimate valid
+            # Five GPS fixes make the estimate valid, and SYS_STATUS says so, as annpd fly --connect waits for.
+            link.wait_until(lambda: _gps_healthy(link), 10.0, "the GPS to be healthy")
             assert link.commands.run(mavlink.MAV_CMD_NAV_TAKEOFF) == mavlink.MAV_RESULT_ACCEPTED
             assert link.commands.run(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mavlink.MAV_RESULT_ACCEPTED
             link.wait_until(lambda: link.status.armed, 3.0, "armed")
@@ -67,63 +67,43 @@ def test_offboard_without_setpoints_is_refused_in_the_air():
             link.close()
 
 
-class _StubbornPx4:
-    """A PX4 stand-in on UDP: heartbeats (1 Hz would do; 5 Hz keeps the test short) always in
-    POSCTL, every DO_SET_MODE acknowledged ACCEPTED and counted, nothing else answered."""
-
-    def __init__(self, client_port: int) -> None:
-        self.conn = mavutil.mavlink_connection(
-            f"udpout:127.0.0.1:{client_port}", dialect="common", source_system=1, source_component=1
-        )
-        self.set_mode_commands = 0
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-
-    def _run(self) -> None:
-        main, sub = px4.mode_ids("POSCTL")
-        next_heartbeat = 0.0
-        while not self._stop.is_set():
-            if time.monotonic() >= next_heartbeat:
-                next_heartbeat = time.monotonic() + 0.2
-                self.conn.mav.heartbeat_send(
-                    mavlink.MAV_TYPE_HEXAROTOR,
-                    mavlink.MAV_AUTOPILOT_PX4,
-                    mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                    main << 16 | sub << 24,
-                    mavlink.MAV_STATE_STANDBY,
-                )
-            msg = self.conn.recv_match(type="COMMAND_LONG", blocking=True, timeout=0.05)
-            if msg is not None and msg.command == mavlink.MAV_CMD_DO_SET_MODE:
-                self.set_mode_commands += 1
-                self.conn.mav.command_ack_send(
-                    msg.command, mavlink.MAV_RESULT_ACCEPTED, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
-                )
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(2.0)
-        self.conn.close()
-
-
 def test_an_accepted_mode_the_heartbeat_never_shows_is_sent_again_then_refused(udp_ports):
+    """Each try waits CONFIRM_S from its ACK for a heartbeat that shows the mode, on the clock of
+    whoever polls (vehicle time in a flight, here the test's own), then the refusal waits
+    TEXT_WAIT_S for the vehicle's reason."""
     (port,) = udp_ports(1)
     link = Link(f"udpin://127.0.0.1:{port}")
-    stubborn = _StubbornPx4(port)
+    # Always in POSCTL, every DO_SET_MODE acknowledged ACCEPTED, nothing else answered.
+    stubborn = ScriptedAutopilot(port)
+    main, sub = px4.mode_ids("POSCTL")
+    stubborn.run_in_background(main << 16 | sub << 24, {mavlink.MAV_CMD_DO_SET_MODE: mavlink.MAV_RESULT_ACCEPTED})
+
+    mode_command = mavlink.MAV_CMD_DO_SET_MODE
+
+    def first_sends() -> int:  # confirmation 0: the link's own tries, not its retries of a try
+        return sum(1 for command, confirmation in stubborn.commands if (command, confirmation) == (mode_command, 0))
+
     try:
         link.wait_heartbeat(5.0)
-        started = time.monotonic()
-        change = change_mode(link, "AUTO.LAND")
-        took_s = time.monotonic() - started
+        now_s = 0.0
+        change = ModeChange(link, "AUTO.LAND", now_s)
+        for attempt in range(1, ATTEMPTS + 1):
+            link.wait_until(lambda tries=attempt: first_sends() >= tries, 5.0, f"try {attempt}")
+            link.pump()  # its ACK, already in the link's socket
+            assert not change.poll(now_s)  # the ACK is seen now: the wait for the heartbeat starts
+            assert not change.poll(now_s + CONFIRM_S - 0.001) and change.attempts == attempt
+            now_s += CONFIRM_S
+            assert not change.poll(now_s)  # sent again, or refusing once the last try is over
+        assert change.attempts == ATTEMPTS == first_sends()
+        assert not change.poll(now_s + TEXT_WAIT_S - 0.001)
+        assert change.poll(now_s + TEXT_WAIT_S + 0.001) and not change.confirmed
     finally:
         stubborn.close()
         link.close()
-    assert not change.confirmed and change.attempts == ATTEMPTS == stubborn.set_mode_commands
     assert change.refusal == (
         "the vehicle did not switch to AUTO.LAND: ACCEPTED, but its heartbeat still shows POSCTL "
         f"after {ATTEMPTS} tries"
     )
-    assert ATTEMPTS * CONFIRM_S <= took_s < ATTEMPTS * (CONFIRM_S + 0.5)
 
 
 def test_leaving_the_geofence_lands_and_the_line_says_what_the_heartbeat_shows(tmp_path):

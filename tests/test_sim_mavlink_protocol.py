@@ -18,6 +18,7 @@ from support_vehicle import (
     mavlink,
     mavlink_client,
     mavutil,
+    messages_within,
     say_hello,
     start_vehicle,
     wait_message,
@@ -50,7 +51,7 @@ def drained(request):
         drain(request.getfixturevalue("conn"))
 
 
-def vehicle_ms_until_heartbeat(conn, timeout_s: float = 3.0):
+def vehicle_ms_until_heartbeat(conn, timeout_s: float = 10.0):
     """The next HEARTBEAT, and how much vehicle time (ms, from ATTITUDE at 100 Hz) passed before it."""
     first_ms = last_ms = None
     deadline = time.monotonic() + timeout_s
@@ -78,8 +79,9 @@ def test_heartbeat_identifies_a_px4_hexarotor(vehicle, conn):
 def test_gcs_link_streams_too(vehicle):
     gcs = mavlink_client(vehicle.gcs_port)
     try:
-        assert wait_message(gcs, "HEARTBEAT", 3.0) is not None
-        assert wait_message(gcs, "LOCAL_POSITION_NED", 3.0) is not None  # 1 Hz on this link
+        # 1 Hz streams: 10 s of wall time is an outer bound only, for a loaded machine.
+        assert wait_message(gcs, "HEARTBEAT", 10.0) is not None
+        assert wait_message(gcs, "LOCAL_POSITION_NED", 10.0) is not None  # 1 Hz on this link
     finally:
         gcs.close()
 
@@ -183,9 +185,7 @@ def test_set_message_interval_starts_and_stops_actuator_output_status(vehicle, c
     assert status.active == 6 and len(status.actuator) == 32
     ack = command_long(conn, vehicle.sysid, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, -1)
     assert ack.result == mavlink.MAV_RESULT_ACCEPTED
-    time.sleep(0.1)
-    drain(conn)
-    assert wait_message(conn, "ACTUATOR_OUTPUT_STATUS", 0.3) is None
+    assert messages_within(conn, "ACTUATOR_OUTPUT_STATUS", 300) == []  # 15 periods of it after the ACK
     ack = command_long(conn, vehicle.sysid, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 9999, 1000)
     assert ack.result == mavlink.MAV_RESULT_FAILED
 
@@ -272,7 +272,7 @@ def test_param_set_round_trip_and_failure_injection_gate(vehicle, conn):
             -1,
             mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST,
         )
-        assert wait_message(conn, "PARAM_VALUE", 0.3) is None
+        assert messages_within(conn, "PARAM_VALUE", 300) == []
 
 
 def test_ping_mission_list_and_timesync(vehicle, conn):
@@ -321,7 +321,7 @@ def test_each_link_answers_whoever_last_sent_to_it(vehicle):
         sock.sendto(two_pings, ("127.0.0.1", vehicle.gcs_local_port))  # two frames in one datagram
         parser = mavlink.MAVLink(None)
         pongs, streamed = set(), set()
-        deadline = time.monotonic() + 2.0
+        deadline = time.monotonic() + 10.0  # an outer bound: the 1 Hz HEARTBEAT ends it in a second or so
         while time.monotonic() < deadline and not (pongs == {1, 2} and "HEARTBEAT" in streamed):
             data, _ = sock.recvfrom(4096)
             for msg in parser.parse_buffer(data) or ():
@@ -335,7 +335,7 @@ def test_each_link_answers_whoever_last_sent_to_it(vehicle):
         # Put the link back: a client on its default remote port speaks, and is answered again.
         gcs = mavlink_client(vehicle.gcs_port)
         say_hello(gcs, vehicle.gcs_local_port)
-        assert wait_message(gcs, "HEARTBEAT", 3.0) is not None
+        assert wait_message(gcs, "HEARTBEAT", 10.0) is not None
         gcs.close()
 
 
