@@ -206,13 +206,13 @@ def test_no_input_ever_produces_a_non_finite_setpoint(name, steps):
 
 def test_conditional_learning_pauses_only_the_saturated_networks():
     """50 m south of the reference the tilt limit cuts the output: the faithful networks learn on
-    every axis, conditional ones (learn_while_saturated=False) pause x and y, while z, whose
-    thrust is not clipped, learns as before."""
+    every axis, paused ones (at_limit="pause") stop on x and y, while z, whose thrust is not
+    clipped, learns as before."""
     default = AnnPdGains()
     conditional = replace(
         default,
-        ann_xy=replace(default.ann_xy, learn_while_saturated=False),
-        ann_z=replace(default.ann_z, learn_while_saturated=False),
+        ann_xy=replace(default.ann_xy, at_limit="pause"),
+        ann_z=replace(default.ann_z, at_limit="pause"),
     )
     ref = Reference((0.0, 0.0, -3.0))
     est = Estimate(0.0, (-50.0, 0.0, -2.9), (0.0, 0.0, 0.0))

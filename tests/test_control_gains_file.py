@@ -37,7 +37,7 @@ def test_an_annpd_file_overrides_only_the_fields_named(tmp_path):
         "gamma_per_s2 = 0.02\n"
         'hidden = "logistic"\n'
         "n_hidden = 5\n"
-        "learn_while_saturated = false\n"
+        'at_limit = "pause"\n'
         "[attitude]\n"
         'mapping = "small_angle"\n',
     )
@@ -47,7 +47,7 @@ def test_an_annpd_file_overrides_only_the_fields_named(tmp_path):
         default,
         xy=dataclasses.replace(default.xy, kd_per_s=3.0),
         ann_xy=dataclasses.replace(
-            default.ann_xy, gamma_per_s2=0.02, hidden="logistic", n_hidden=5, learn_while_saturated=False
+            default.ann_xy, gamma_per_s2=0.02, hidden="logistic", n_hidden=5, at_limit="pause"
         ),
         attitude=dataclasses.replace(default.attitude, mapping="small_angle"),
     )
@@ -130,7 +130,7 @@ def test_tunable_fields_are_the_numeric_fields_by_dotted_name():
         ('controller = "fcu"\nMPC_XY_Q = 1\n', 2, "MPC_XY_Q", "unknown key"),
         ('controller = "pid"\nintegrator = "windup"\n', 2, "integrator", "must be one of none, unclamped, clamped"),
         ('controller = "pid"\n[attitude]\nmapping = 1\n', 3, "attitude.mapping", "must be a string"),
-        ('controller = "annpd"\n[ann_z]\nlearn_while_saturated = 0\n', 3, "ann_z.learn_while_saturated", "true"),
+        ('controller = "annpd"\n[ann_z]\nat_limit = "freeze"\n', 3, "ann_z.at_limit", "must be one of continue"),
         ('controller = "annpd"\n[ann_xy]\nalpha0_mps3 = 50.0\n', 2, "ann_xy", "alpha0 <= alpha_max"),
         ('controller = "annpd"\n[attitude]\ntilt_max_rad = 2.0\n', 2, "attitude", "tilt_max_rad"),
         ('controller = "pid"\nintegrator = "clamped"\n[xy]\nki_per_s3 = 0\n', None, "gains", "clamped integrator"),

@@ -92,7 +92,7 @@ _GAINS_KEYS = [
     "integrator",
     "ann_xy.hidden",
     "attitude.mapping",
-    "ann_z.learn_while_saturated",
+    "ann_z.at_limit",
 ]
 
 

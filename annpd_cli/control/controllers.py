@@ -15,6 +15,7 @@ from annpd_cli.control.ann import SlidingModeANN
 from annpd_cli.control.attitude import AccelerationToAttitude, euler_to_quaternion
 from annpd_cli.control.gains import (
     GAINS_BY_CONTROLLER,
+    GRAVITY_MPS2,
     AnnParams,
     AnnPdGains,
     AttitudeParams,
@@ -110,6 +111,12 @@ class _AccelerationController(ABC):
     acceleration since the last step against the thrust commanded then (not when that thrust was
     at a limit).
 
+    At the thrust limit (docs/controller.md, "At the thrust limit"): with a vertical error governor
+    (``z_governor_kp_per_s2``) the vertical error the subclass acts on is bounded so that its
+    proportional demand fits the thrust margin; that bound and the mapping's cuts are the limits
+    (``_limits``) against which the subclass's learning or integrator takes no step further
+    (``gains.AT_LIMIT_MODES``).
+
     dt_s is the vehicle-clock time since the last valid step (0 on the first step after
     ``reset``, so nothing is integrated or learnt from it). Faults return the last safe setpoint
     with ``fault`` set: a non-finite input, or a non-finite result from absurd finite inputs,
@@ -118,20 +125,33 @@ class _AccelerationController(ABC):
     controller does not stay stuck on the old clock.
     """
 
-    __slots__ = ("_hover", "_hover_thrust", "_last_setpoint", "_last_t_s", "_mapper")
+    __slots__ = (
+        "_governor_side",
+        "_hover",
+        "_hover_thrust",
+        "_last_setpoint",
+        "_last_t_s",
+        "_mapper",
+        "_z_governor_kp",
+    )
 
-    def __init__(self, hover_thrust: float, attitude: AttitudeParams) -> None:
-        """``hover_thrust``: the vehicle's MPC_THR_HOVER; ``attitude``: the mapping's limits and mode."""
+    def __init__(self, hover_thrust: float, attitude: AttitudeParams, z_governor_kp_per_s2: float | None) -> None:
+        """``hover_thrust``: the vehicle's MPC_THR_HOVER; ``attitude``: the mapping's limits and mode;
+        ``z_governor_kp_per_s2``: the vertical proportional gain whose demand the error governor
+        bounds (``_vertical_error_bound_m``; None: no governor, the paper's error)."""
         self._hover_thrust = hover_thrust
         self._mapper = AccelerationToAttitude(hover_thrust, attitude)
         self._hover = HoverThrustEstimator(hover_thrust)
         self._last_t_s: float | None = None
         self._last_setpoint: Setpoint | None = None
+        self._z_governor_kp = z_governor_kp_per_s2
+        self._governor_side = 0
 
     def reset(self) -> None:
         """Forget time, integrals and learning (the hover thrust too): the next update starts from scratch."""
         self._last_t_s = None
         self._last_setpoint = None
+        self._governor_side = 0
         self._hover.reset()
         self._mapper.set_hover_thrust(self._hover_thrust)
 
@@ -140,13 +160,10 @@ class _AccelerationController(ABC):
         setpoint = self._step(t_s, reference, estimate)
         # A thrust at a limit says little about the hover thrust: the autopilot's allocator then
         # often gives less (PX4's own estimator takes the allocated thrust, which we cannot see).
-        # At the maximum, though, a vehicle that does not climb as predicted is weaker than the
-        # estimate says, which is worth learning (HoverThrustEstimator.set_commanded_thrust).
         thrust = setpoint.thrust
         mapper = self._mapper
-        at_minimum = thrust is None or thrust <= mapper.thrust_min
-        at_maximum = thrust is not None and thrust >= mapper.thrust_max
-        self._hover.set_commanded_thrust(None if at_minimum else thrust, estimate.attitude_q_wxyz, at_maximum)
+        at_limit = thrust is None or not mapper.thrust_min < thrust < mapper.thrust_max
+        self._hover.set_commanded_thrust(None if at_limit else thrust, estimate.attitude_q_wxyz)
         return setpoint
 
     def _step(self, t_s: float, reference: Reference, estimate: Estimate) -> Setpoint:
@@ -171,6 +188,10 @@ class _AccelerationController(ABC):
         mapper.set_hover_thrust(min(max(hover.hover_thrust, 1.01 * mapper.thrust_min), mapper.thrust_max))
         ex, ey, ez = pr[0] - p[0], pr[1] - p[1], pr[2] - p[2]
         edx, edy, edz = vr[0] - v[0], vr[1] - v[1], vr[2] - v[2]
+        if self._z_governor_kp is not None:
+            bound_m = _vertical_error_bound_m(mapper, self._z_governor_kp)
+            self._governor_side = 1 if ez > bound_m else (-1 if ez < -bound_m else 0)
+            ez = min(max(ez, -bound_m), bound_m)
         result = self._axes(ex, ey, ez, edx, edy, edz, dt_s)
         if result is None:
             return self._hold("input out of range", reference.yaw_rad)
@@ -195,6 +216,13 @@ class _AccelerationController(ABC):
         self._last_setpoint = sp
         return sp
 
+    def _limits(self) -> tuple[int, int, int]:
+        """Per NED axis, the side on which the output is at a limit (as ``AccelerationToAttitude.cut_ned``):
+        the mapping's cut of the previous sample (this one's is not known before the axes have run);
+        on z, this sample's vertical error bound first."""
+        cx, cy, cz = self._mapper.cut_ned
+        return cx, cy, self._governor_side or cz
+
     @abstractmethod
     def _axes(
         self, ex: float, ey: float, ez: float, edx: float, edy: float, edz: float, dt_s: float
@@ -214,6 +242,25 @@ class _AccelerationController(ABC):
             yaw_rad=yaw,
             fault=reason,
         )
+
+
+GOVERNOR_MARGIN_FRACTION = 0.8
+"""The share of the thrust margin the vertical proportional demand may take (``_vertical_error_bound_m``);
+the rest is left to the derivative term and the learnt or integrated part."""
+GOVERNOR_MIN_ERROR_M = 0.2
+"""The vertical error governor never bounds the error below this (m): a vehicle whose hover-thrust
+estimate leaves no margin still gets position feedback."""
+
+
+def _vertical_error_bound_m(mapper: AccelerationToAttitude, kp_per_s2: float) -> float:
+    """The largest vertical position error (m) the controller acts on, either way: kp·e asks for at
+    most ``GOVERNOR_MARGIN_FRACTION`` of the upward margin the mapping's hover thrust leaves,
+    g·(thrust_max/hover − 1) in m/s², so that a vehicle far below (or above) its reference moves
+    back at a speed its thrust can hold and brake (kp·bound/kd in steady flight) instead of asking
+    for full thrust and overshooting. With the authors' kp = 8 s⁻²: the nominal Y6 (hover 0.25)
+    gets 2.9 m, a crippled vehicle at hover 0.7 gets 0.42 m."""
+    margin_mps2 = GRAVITY_MPS2 * (mapper.thrust_max / mapper.hover_thrust - 1.0)
+    return max(GOVERNOR_MARGIN_FRACTION * margin_mps2 / kp_per_s2, GOVERNOR_MIN_ERROR_M)
 
 
 def _all_finite(*values: float) -> bool:
@@ -238,7 +285,7 @@ class AnnPdController(_AccelerationController):
 
     def __init__(self, hover_thrust: float, gains: AnnPdGains | None = None, seed: int | None = None) -> None:
         gains = gains or AnnPdGains()
-        super().__init__(hover_thrust, gains.attitude)
+        super().__init__(hover_thrust, gains.attitude, gains.z.kp_per_s2 if gains.z_error_governor else None)
         pd_xy = AxisGains(gains.xy.kp_per_s2, gains.xy.kd_per_s, 0.0)
         pd_z = AxisGains(gains.z.kp_per_s2, gains.z.kd_per_s, 0.0)
         self._pd = (PidAxis(pd_xy), PidAxis(pd_xy), PidAxis(pd_z))
@@ -262,10 +309,9 @@ class AnnPdController(_AccelerationController):
         if not _all_finite(ex, ey, ez, edx, edy, edz, upx, upy, upz):
             return None
         nx, ny, nz = self._ann
-        # The limits of the previous output decide (this sample's is not known before the networks
-        # have run). A step of eq 25 moves u = u_PD − u_ANN by α·sign(u_PD)·dt; dt = 0 evaluates
-        # a network without a learning step.
-        cx, cy, cz = self._mapper.cut_ned
+        # A step of eq 25 moves u = u_PD − u_ANN by α·sign(u_PD)·dt; dt = 0 evaluates a network
+        # without a learning step.
+        cx, cy, cz = self._limits()
         mx, my, mz = self._at_limit
         uax = nx.update(ex, edx, upx, _step_dt(mx, cx, upx, dt_s))
         uay = ny.update(ey, edy, upy, _step_dt(my, cy, upy, dt_s))
@@ -318,7 +364,7 @@ class PidPosController(_AccelerationController):
 
     def __init__(self, hover_thrust: float, gains: PidPosGains | None = None) -> None:
         gains = gains or PidPosGains()
-        super().__init__(hover_thrust, gains.attitude)
+        super().__init__(hover_thrust, gains.attitude, gains.z.kp_per_s2 if gains.z_error_governor else None)
         limit = gains.integral_limit_mps2 if gains.integrator == "clamped" else math.inf
         self._pid = (
             PidAxis(gains.xy, gains.integrator, limit),
@@ -339,8 +385,8 @@ class PidPosController(_AccelerationController):
         if not _all_finite(ex, ey, ez, edx, edy, edz):
             return None
         px, py, pz = self._pid
-        # The integral's step ki·e·dt moves the output the way of e; the previous output's cut decides.
-        cx, cy, cz = self._mapper.cut_ned
+        # The integral's step ki·e·dt moves the output the way of e.
+        cx, cy, cz = self._limits()
         mx, my, mz = self._at_limit
         ux = px.update(ex, edx, _step_dt(mx, cx, ex, dt_s))
         uy = py.update(ey, edy, _step_dt(my, cy, ey, dt_s))

@@ -63,11 +63,12 @@ _CODE_TIME_PER_REAL_TIME = 100.0 * 1e-3  # 100 Hz odometry × the hard-coded dt 
 _ANN_XY_WEIGHT_MAX_MPS2 = 2.0  # the scenario's steady disturbance with a margin (docs/gains.md)
 
 AT_LIMIT_MODES = ("continue", "pause", "conditional")
-"""What an axis' learning (ANN-PD's network) or integrator (PID_pos) does while the attitude mapping
-cuts that axis' output at a limit (tilt for x and y, collective thrust for z):
+"""What an axis' learning (ANN-PD's network) or integrator (PID_pos) does while its output is at a
+limit: for x and y the attitude mapping's tilt limit; for z the collective thrust limit
+(``AccelerationToAttitude.cut_ned``) and the vertical error governor's bound (``z_error_governor``):
 
 - "continue": go on as if the output were delivered (the authors' code; eq 25 assumes it is);
-- "pause": no step at all while the previous output was cut;
+- "pause": no step at all while the output is at the limit;
 - "conditional": no step that would push the output further into the limit, as PX4's
   ``PositionControl`` stops its vertical velocity integrator at a thrust limit; a step back out of
   it is taken. A network's learning rate α does not grow during a skipped step either.
@@ -179,6 +180,11 @@ class AnnPdGains:
     """Vertical PD: kp = 8.0 s⁻², kd = 4.0 s⁻¹."""
     ann_xy: AnnParams = ANN_XY_DEFAULT
     ann_z: AnnParams = ANN_Z_DEFAULT
+    z_error_governor: bool = True
+    """True: the vertical position error the PD (and so the network) acts on is bounded so that
+    kp·e asks for at most a share of the thrust margin the hover-thrust estimate leaves
+    (``controllers._vertical_error_bound_m``; docs/controller.md, "At the thrust limit"); False:
+    the paper's error, unbounded."""
     attitude: AttitudeParams = field(default_factory=AttitudeParams)
 
 
@@ -200,6 +206,8 @@ class PidPosGains:
     """Bound on |ki·∫e| for the "clamped" integrator, m/s² (what the tilt limit can deliver)."""
     xy_at_limit: str = "continue"
     """What the horizontal integrators do at the tilt limit (``AT_LIMIT_MODES``); the authors'."""
+    z_error_governor: bool = True
+    """As ``AnnPdGains.z_error_governor``, for the vertical PID (False: the authors' error)."""
     z_at_limit: str = "conditional"
     """What the vertical integrator does at the thrust limit (``AT_LIMIT_MODES``): no integration
     further into it, as PX4's vertical velocity integrator (the authors' "continue" winds up)."""

@@ -96,7 +96,6 @@ class HoverThrustEstimator:
         "_r",
         "_ratio_lpf",
         "_thrust_lpf",
-        "_rise_only",
         "_thrust_up",
         "advertised",
         "hover_thrust",
@@ -123,7 +122,6 @@ class HoverThrustEstimator:
         self._in_air = False
         self._last: tuple[float, float] | None = None  # (t_s, v_z) of the last sample
         self._thrust_up = math.nan  # commanded at the last sample, projected on the vertical
-        self._rise_only = False  # that thrust was the maximum: it may only show the estimate too low
 
     def reset(self) -> None:
         """Back to the advertised hover thrust and its initial uncertainty, on the ground."""
@@ -137,21 +135,13 @@ class HoverThrustEstimator:
         self._last = None
         self._thrust_up = math.nan
 
-    def set_commanded_thrust(
-        self, thrust: float | None, attitude_q_wxyz: Quaternion, at_maximum: bool = False
-    ) -> None:
+    def set_commanded_thrust(self, thrust: float | None, attitude_q_wxyz: Quaternion) -> None:
         """The collective thrust (normalised) commanded at this sample, None if none was or it
-        says nothing (a fault, a thrust at its minimum), and the attitude measured at it: the next
-        sample's measurement is taken against their vertical component (skipped after None).
-
-        ``at_maximum``: ``thrust`` is the mapping's maximum. Then the allocator may deliver less
-        than commanded, so the measurement can only say that the hover thrust is higher than the
-        estimate (a crippled vehicle that sinks at full thrust), never lower: only such a sample
-        is fused."""
+        says nothing (a fault, a thrust at its limit), and the attitude measured at it: the next
+        sample's measurement is taken against their vertical component (skipped after None)."""
         _, qx, qy, _ = attitude_q_wxyz
         r22 = 1.0 - 2.0 * (qx * qx + qy * qy)  # the body z axis's vertical component
         self._thrust_up = math.nan if thrust is None else thrust * r22
-        self._rise_only = at_maximum
 
     def update(self, estimate: Estimate) -> None:
         """One state sample (vehicle time, local NED position and velocity): fuse the vertical
@@ -194,8 +184,6 @@ class HoverThrustEstimator:
         innovation = acc_up - (g * thrust_up / hover - g)
         ratio = innovation * innovation / (p.gate_sd * p.gate_sd * s)
         residual = innovation
-        if self._rise_only and innovation > 0.0:
-            return  # more lift than predicted at the maximum: nothing learnt (set_commanded_thrust)
         if ratio < 1.0:
             gain = self.variance * h / s
             self.hover_thrust = min(max(hover + gain * innovation, self._min), self._max)
