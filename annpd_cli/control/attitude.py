@@ -122,17 +122,15 @@ class AccelerationToAttitude:
 
     @property
     def thrust_limited(self) -> bool:
-        """True if the last ``compute`` put the collective thrust at a limit (``cut_ned`` z ≠ 0)."""
+        """True if the last ``compute`` clipped the collective thrust to its limits."""
         return self._vertical_cut != 0
 
     @property
     def cut_ned(self) -> tuple[int, int, int]:
         """Per NED axis, the side on which the last ``compute`` cut the desired acceleration: −1
         where it wanted more than the limits give towards −axis, +1 towards +axis, 0 uncut. On z,
-        −1 is an upward demand at the thrust limit: beyond ``thrust_max``, or one that left the
-        horizontal part less than it asked because the thrust was at the specific force it may give
-        (rules 3 and 4 of the class docstring); +1 a downward demand below ``thrust_min``. On x and
-        y, the sign of a component the tilt (or thrust) limit shortened."""
+        −1 is an upward demand beyond ``thrust_max``, +1 a downward one below ``thrust_min``; on x
+        and y, the sign of a component the tilt (or thrust) limit shortened."""
         return (self._tilt_cut_x, self._tilt_cut_y, self._vertical_cut)
 
     def compute(self, ax: float, ay: float, az: float, yaw_rad: float) -> tuple[Quaternion, float]:
@@ -142,26 +140,21 @@ class AccelerationToAttitude:
         f_up_wanted = GRAVITY_MPS2 - az
         f_up = max(f_up_wanted, self._f_up_min_mps2)
         f_h = math.hypot(ax, ay)
-        # The horizontal part's bound from the specific force the thrust may give (rules 3 and 4).
-        f_h_force = math.inf
-        if math.hypot(f_h, f_up) > self._f_max_mps2:
+        f_h_max = f_up * self._tan_tilt_max
+        f_total = math.hypot(f_h, f_up)
+        if f_total > self._f_max_mps2:
             # Vertical priority: keep f_up (up to the maximum), give the horizontal what is left.
             if f_up >= self._f_max_mps2:
                 f_up = self._f_max_mps2
-                f_h_force = 0.0
+                f_h_max = 0.0
             else:
-                f_h_force = math.sqrt(self._f_max_mps2**2 - f_up**2)
+                f_h_max = min(f_h_max, math.sqrt(self._f_max_mps2**2 - f_up**2))
         if f_up > GRAVITY_MPS2:
             # Vertical first: above 1 g upward the horizontal part gets only what keeps |f| within
             # level flight at the tilt limit (below 1 g the tilt cone is the tighter bound).
             room_sq = self._f_level_tilt_sq_mps4 - f_up * f_up
-            f_h_force = min(f_h_force, math.sqrt(room_sq)) if room_sq > 0.0 else 0.0
-        f_h_max = min(f_up * self._tan_tilt_max, f_h_force)
+            f_h_max = min(f_h_max, math.sqrt(room_sq)) if room_sq > 0.0 else 0.0
         self._set_tilt_cut(f_h > f_h_max, ax, ay)
-        # An upward demand that leaves the horizontal part less than it asks, because the thrust
-        # is at the specific force it may give, is at the thrust limit too: the vertical channel
-        # asks for all of it (docs/controller.md, "At the thrust limit").
-        at_force_bound = f_up > GRAVITY_MPS2 and f_h > f_h_force
         if f_h > f_h_max:
             # Normalise by the larger component first: exact even when hypot overflowed.
             m = max(abs(ax), abs(ay))
@@ -172,7 +165,7 @@ class AccelerationToAttitude:
         f_total = math.hypot(f_h, f_up)
         thrust = self._hover_thrust * f_total / GRAVITY_MPS2
         thrust = min(max(thrust, self._thrust_min), self._thrust_max)
-        self._vertical_cut = -1 if f_up < f_up_wanted or at_force_bound else (1 if f_up > f_up_wanted else 0)
+        self._vertical_cut = -1 if f_up < f_up_wanted else (1 if f_up > f_up_wanted else 0)
         inv = 1.0 / f_total
         return _body_z_to_quaternion(-ax * inv, -ay * inv, f_up * inv, yaw_rad), thrust
 

@@ -132,26 +132,29 @@ class _AccelerationController(ABC):
         "_last_setpoint",
         "_last_t_s",
         "_mapper",
-        "_z_governor_kp",
+        "_near_maximum",
+        "_z_governor",
     )
 
-    def __init__(self, hover_thrust: float, attitude: AttitudeParams, z_governor_kp_per_s2: float | None) -> None:
+    def __init__(self, hover_thrust: float, attitude: AttitudeParams, z_governor: AxisGains | None) -> None:
         """``hover_thrust``: the vehicle's MPC_THR_HOVER; ``attitude``: the mapping's limits and mode;
-        ``z_governor_kp_per_s2``: the vertical proportional gain whose demand the error governor
-        bounds (``_vertical_error_bound_m``; None: no governor, the paper's error)."""
+        ``z_governor``: the vertical gains (kp, kd) whose demand the error governor bounds
+        (``_governed_vertical_error_m``; None: no governor, the paper's error)."""
         self._hover_thrust = hover_thrust
         self._mapper = AccelerationToAttitude(hover_thrust, attitude)
         self._hover = HoverThrustEstimator(hover_thrust)
         self._last_t_s: float | None = None
         self._last_setpoint: Setpoint | None = None
-        self._z_governor_kp = z_governor_kp_per_s2
+        self._z_governor = z_governor
         self._governor_side = 0
+        self._near_maximum = False
 
     def reset(self) -> None:
         """Forget time, integrals and learning (the hover thrust too): the next update starts from scratch."""
         self._last_t_s = None
         self._last_setpoint = None
         self._governor_side = 0
+        self._near_maximum = False
         self._hover.reset()
         self._mapper.set_hover_thrust(self._hover_thrust)
 
@@ -164,6 +167,7 @@ class _AccelerationController(ABC):
         mapper = self._mapper
         at_limit = thrust is None or not mapper.thrust_min < thrust < mapper.thrust_max
         self._hover.set_commanded_thrust(None if at_limit else thrust, estimate.attitude_q_wxyz)
+        self._near_maximum = thrust is not None and thrust >= mapper.thrust_max - NEAR_MAXIMUM_THRUST
         return setpoint
 
     def _step(self, t_s: float, reference: Reference, estimate: Estimate) -> Setpoint:
@@ -188,10 +192,8 @@ class _AccelerationController(ABC):
         mapper.set_hover_thrust(min(max(hover.hover_thrust, 1.01 * mapper.thrust_min), mapper.thrust_max))
         ex, ey, ez = pr[0] - p[0], pr[1] - p[1], pr[2] - p[2]
         edx, edy, edz = vr[0] - v[0], vr[1] - v[1], vr[2] - v[2]
-        if self._z_governor_kp is not None:
-            bound_m = _vertical_error_bound_m(mapper, self._z_governor_kp)
-            self._governor_side = 1 if ez > bound_m else (-1 if ez < -bound_m else 0)
-            ez = min(max(ez, -bound_m), bound_m)
+        if self._z_governor is not None:
+            ez = self._governed_vertical_error_m(ez, vr[2], self._z_governor)
         result = self._axes(ex, ey, ez, edx, edy, edz, dt_s)
         if result is None:
             return self._hold("input out of range", reference.yaw_rad)
@@ -216,11 +218,30 @@ class _AccelerationController(ABC):
         self._last_setpoint = sp
         return sp
 
+    def _governed_vertical_error_m(self, ez_m: float, v_ref_down_mps: float, gains: AxisGains) -> float:
+        """The vertical error (m, NED: > 0 when the vehicle is above its reference) bounded both
+        ways: upward by ``_vertical_error_bound_m``; downward by that too and, while the reference
+        descends, by what keeps the descent the PD asks in steady flight, v_ref + (kp/kd)·e, within
+        ``DESCENT_TOLERANCE_MPS`` of the reference's. Records the side bounded for ``_limits``.
+        A gain of 0 leaves nothing to bound."""
+        if not gains.kp_per_s2 > 0.0:
+            self._governor_side = 0
+            return ez_m
+        up_m = _vertical_error_bound_m(self._mapper, gains.kp_per_s2)
+        down_m = up_m
+        if v_ref_down_mps > 0.0:
+            down_m = min(down_m, DESCENT_TOLERANCE_MPS * gains.kd_per_s / gains.kp_per_s2)
+        self._governor_side = 1 if ez_m > down_m else (-1 if ez_m < -up_m else 0)
+        return min(max(ez_m, -up_m), down_m)
+
     def _limits(self) -> tuple[int, int, int]:
         """Per NED axis, the side on which the output is at a limit (as ``AccelerationToAttitude.cut_ned``):
-        the mapping's cut of the previous sample (this one's is not known before the axes have run);
-        on z, this sample's vertical error bound first."""
+        the mapping's cut of the previous sample (this one's is not known before the axes have run),
+        on z an upward cut too when that sample's thrust was within ``NEAR_MAXIMUM_THRUST`` of the
+        maximum; on z, this sample's vertical error bound first."""
         cx, cy, cz = self._mapper.cut_ned
+        if cz == 0 and self._near_maximum:
+            cz = -1
         return cx, cy, self._governor_side or cz
 
     @abstractmethod
@@ -244,6 +265,16 @@ class _AccelerationController(ABC):
         )
 
 
+NEAR_MAXIMUM_THRUST = 0.02
+"""A thrust within this (normalised) of the maximum counts as an upward cut for the vertical
+learning and integrator (``_limits``): the allocator of a crippled vehicle gives less than the
+command there, and the mapping's own bounds (vertical_first's g/cos(tilt_max)) can hold the thrust
+just below the maximum without the mapping cutting the vertical demand."""
+DESCENT_TOLERANCE_MPS = 0.25
+"""While the reference descends (the land phase), the vertical error governor keeps the descent
+the PD asks within this of the reference's (``_governed_vertical_error_m``): a vehicle above its
+descending reference catches up no faster than v_ref + 0.25 m/s, which a crippled vehicle with
+little upward margin can still brake before touchdown (docs/controller.md, "At the thrust limit")."""
 GOVERNOR_MARGIN_FRACTION = 0.8
 """The share of the thrust margin the vertical proportional demand may take (``_vertical_error_bound_m``);
 the rest is left to the derivative term and the learnt or integrated part."""
@@ -285,7 +316,7 @@ class AnnPdController(_AccelerationController):
 
     def __init__(self, hover_thrust: float, gains: AnnPdGains | None = None, seed: int | None = None) -> None:
         gains = gains or AnnPdGains()
-        super().__init__(hover_thrust, gains.attitude, gains.z.kp_per_s2 if gains.z_error_governor else None)
+        super().__init__(hover_thrust, gains.attitude, gains.z if gains.z_error_governor else None)
         pd_xy = AxisGains(gains.xy.kp_per_s2, gains.xy.kd_per_s, 0.0)
         pd_z = AxisGains(gains.z.kp_per_s2, gains.z.kd_per_s, 0.0)
         self._pd = (PidAxis(pd_xy), PidAxis(pd_xy), PidAxis(pd_z))
@@ -364,7 +395,7 @@ class PidPosController(_AccelerationController):
 
     def __init__(self, hover_thrust: float, gains: PidPosGains | None = None) -> None:
         gains = gains or PidPosGains()
-        super().__init__(hover_thrust, gains.attitude, gains.z.kp_per_s2 if gains.z_error_governor else None)
+        super().__init__(hover_thrust, gains.attitude, gains.z if gains.z_error_governor else None)
         limit = gains.integral_limit_mps2 if gains.integrator == "clamped" else math.inf
         self._pid = (
             PidAxis(gains.xy, gains.integrator, limit),
