@@ -46,9 +46,7 @@ def test_an_annpd_file_overrides_only_the_fields_named(tmp_path):
     assert gains == dataclasses.replace(
         default,
         xy=dataclasses.replace(default.xy, kd_per_s=3.0),
-        ann_xy=dataclasses.replace(
-            default.ann_xy, gamma_per_s2=0.02, hidden="logistic", n_hidden=5, at_limit="pause"
-        ),
+        ann_xy=dataclasses.replace(default.ann_xy, gamma_per_s2=0.02, hidden="logistic", n_hidden=5, at_limit="pause"),
         attitude=dataclasses.replace(default.attitude, mapping="small_angle"),
     )
     assert isinstance(gains.xy.kd_per_s, float)
