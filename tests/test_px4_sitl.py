@@ -14,6 +14,8 @@ paper-like mission declares ``CA_FAILURE_MODE = 1`` (PX4 stops an injected motor
 ``annpd fly --set-params`` sets and restores. What must hold: every flight exits 0
 and lands by touchdown (no AUTO.LAND fallback), ANN-PD and PID_FCU within 1 m of the site, PID_pos
 (the authors' unclamped integrator) within 2 m; PX4's own console says the rotor was stopped.
+The crippled hexarotor near full thrust (that mission and ``sih_thrust_limit.toml``, ANN-PD and
+PID_pos) must hold its height without the limit cycle and land softly as well.
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ from pathlib import Path
 import pytest
 import support_px4_sitl as px4_sitl
 from support_cli import REPO
+from support_files import read_csv_rows
+from support_thrust_limit import thrust_limit_figures
 
 MISSIONS = REPO / "missions"
 SKIP_REASON = px4_sitl.skip_reason()
@@ -85,3 +89,20 @@ def test_the_paper_scaled_to_the_hexarotor_with_rotor_1_stopped(controller, tmp_
     # PX4 itself stopped the rotor (its control allocator, with the CA_FAILURE_MODE annpd set).
     assert "CMD_INJECT_FAILURE, motor 1 off" in console and "Stopping motors" in console, console[-3000:]
     assert "restored the vehicle's parameters: CA_FAILURE_MODE = 0" in stderr
+
+
+@needs_px4
+@pytest.mark.parametrize("mission", ["sih_paper.toml", "sih_thrust_limit.toml"])
+@pytest.mark.parametrize("controller", ["annpd", "pid"])
+def test_the_crippled_hexarotor_holds_its_height_without_a_limit_cycle(controller, mission, tmp_path):
+    """After rotor 1 stops, the hexarotor near full thrust: from 3 s after the failure the altitude
+    within 0.5 m of the reference (PX4's own loop: 0.40-0.89 m), the thrust never at its maximum
+    for more than 0.5 s at a time from 2 s after it, touchdown descending at most 1.0 m/s
+    (docs/controller.md, "At the thrust limit")."""
+    flight, _ = _fly_on_px4(mission, controller, tmp_path, "--set-params")
+    _check_landed_by_touchdown(flight, _summary(tmp_path), controller)
+    (path,) = tmp_path.glob("*/flight.csv")
+    figures = thrust_limit_figures(read_csv_rows(path), hold_from_s=3.0)
+    assert figures.hold_error_m <= 0.5, figures
+    assert figures.longest_pinned_s <= 0.5, figures
+    assert figures.touchdown_descent_mps <= 1.0, figures

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pytest
 from support_files import read_csv_rows, write_mission
+from support_thrust_limit import thrust_limit_figures
 
 from annpd_cli.control.controllers import DESCENT_TOLERANCE_MPS
 from annpd_cli.flight.job import FlightJob, run_flight_jobs
@@ -32,7 +33,6 @@ OLD_GAINS = {
     "annpd": 'controller = "annpd"\nz_error_governor = false\n[ann_z]\nat_limit = "continue"\n',
     "pid": 'controller = "pid"\nz_error_governor = false\nz_at_limit = "continue"\n',
 }
-PINNED_THRUST = 0.999
 DESCENT_MPS = 0.7
 
 
@@ -48,34 +48,6 @@ def _short_mission(tmp_path: Path) -> Path:
     return write_mission(tmp_path, text, "thrust_limit_short.toml")
 
 
-def _cycle_figures(rows: list[dict[str, str]]) -> tuple[float, int, float, float]:
-    """(longest time the thrust sat at its maximum from 2 s after the failure, s; how many times it
-    did for 0.2 s or more; the largest altitude error from 6 s after the failure to the land
-    phase, m; the fastest descent in the second before touchdown, m/s)."""
-    rows = [row for row in rows if row["t_s"]]
-    t = [float(row["t_s"]) for row in rows]
-    failure_s = next(t_s for t_s, row in zip(t, rows, strict=True) if row["event"].startswith("motor_failure"))
-    land_s = next(t_s for t_s, row in zip(t, rows, strict=True) if row["phase_type"] == "land")
-    runs, start = [], None
-    for t_s, row in zip(t, rows, strict=True):
-        pinned = t_s >= failure_s + 2.0 and row["sp_thrust"] != "" and float(row["sp_thrust"]) >= PINNED_THRUST
-        if pinned and start is None:
-            start = t_s
-        elif not pinned and start is not None:
-            runs.append(t_s - start)
-            start = None
-    hold_m = max(
-        abs(float(row["ref_z_m"]) - float(row["est_z_m"]))
-        for t_s, row in zip(t, rows, strict=True)
-        if failure_s + 6.0 <= t_s < land_s
-    )
-    touchdown_s = next(t_s for t_s, row in zip(t, rows, strict=True) if row["event"] == "touchdown")
-    descent_mps = max(
-        float(row["est_vz_mps"]) for t_s, row in zip(t, rows, strict=True) if touchdown_s - 1.0 <= t_s <= touchdown_s
-    )
-    return max(runs, default=0.0), sum(run >= 0.2 for run in runs), hold_m, descent_mps
-
-
 @pytest.mark.parametrize("controller", ["annpd", "pid"])
 def test_the_old_vertical_control_limit_cycles_and_the_saturation_aware_one_does_not(tmp_path, controller):
     mission = _short_mission(tmp_path)
@@ -88,9 +60,9 @@ def test_the_old_vertical_control_limit_cycles_and_the_saturation_aware_one_does
     for result in (old, new):
         assert result.error is None and result.summary is not None and result.log_dir is not None
         assert result.summary["completed"] and result.summary["landed"] and not result.summary["crashed"]
-    old_pinned_s, old_episodes, old_hold_m, _ = _cycle_figures(read_csv_rows(old.log_dir / "flight.csv"))
-    new_pinned_s, _, new_hold_m, new_descent_mps = _cycle_figures(read_csv_rows(new.log_dir / "flight.csv"))
-    assert old_pinned_s > 1.0 and old_episodes >= 3 and old_hold_m > 0.5, (old_pinned_s, old_episodes, old_hold_m)
-    assert new_pinned_s <= 0.5, new_pinned_s
-    assert new_hold_m <= 0.4, new_hold_m
-    assert new_descent_mps <= DESCENT_MPS + DESCENT_TOLERANCE_MPS, new_descent_mps
+    before = thrust_limit_figures(read_csv_rows(old.log_dir / "flight.csv"), hold_from_s=6.0)
+    after = thrust_limit_figures(read_csv_rows(new.log_dir / "flight.csv"), hold_from_s=6.0)
+    assert before.longest_pinned_s > 1.0 and before.pinned_episodes >= 3 and before.hold_error_m > 0.5, before
+    assert after.longest_pinned_s <= 0.5, after
+    assert after.hold_error_m <= 0.4, after
+    assert after.touchdown_descent_mps <= DESCENT_MPS + DESCENT_TOLERANCE_MPS, after
