@@ -22,6 +22,7 @@ from annpd_cli.control import (
     attitude_to_acceleration,
     make_controller,
 )
+from annpd_cli.control.controllers import DESCENT_TOLERANCE_MPS, NEAR_MAXIMUM_THRUST
 from annpd_cli.state import Estimate, Reference
 
 HOVER = 0.4
@@ -228,3 +229,41 @@ def test_conditional_learning_pauses_only_the_saturated_networks():
     assert faithful.u_ann[0] < first.u_ann[0] - 0.02  # learnt: −∫α dt over 1 s
     assert paused.u_ann[:2] == first.u_ann[:2] and paused.alpha[:2] == first.alpha[:2]
     assert paused.u_ann[2] == faithful.u_ann[2] != first.u_ann[2]
+
+
+@pytest.mark.parametrize("controller", ["annpd", "pid"])
+def test_a_vehicle_above_its_descending_reference_is_asked_for_descent_mps_plus_the_tolerance(controller):
+    """1 m above a reference descending at 0.7 m/s and not moving: the vertical error the PD acts
+    on is bounded so that the descent it asks in steady flight, v_ref + (kp/kd)·e, is 0.7 m/s +
+    DESCENT_TOLERANCE_MPS; in a hold (v_ref = 0) the same vehicle is asked for the whole kp·e."""
+    z = (AnnPdGains() if controller == "annpd" else PidPosGains()).z
+    kp, kd = z.kp_per_s2, z.kd_per_s
+    descending = Reference((0.0, 0.0, -3.0), (0.0, 0.0, 0.7))
+    holding = Reference((0.0, 0.0, -3.0))
+    above = Estimate(0.0, (0.0, 0.0, -4.0), (0.0, 0.0, 0.0))
+    land = make_controller(controller, HOVER).update(0.0, descending, above)
+    hold = make_controller(controller, HOVER).update(0.0, holding, above)
+    bound_m = DESCENT_TOLERANCE_MPS * kd / kp
+    assert land.u_pd[2] == pytest.approx(kp * bound_m + kd * 0.7)
+    assert hold.u_pd[2] == pytest.approx(kp * 1.0)
+
+
+def test_the_vertical_network_takes_no_step_up_while_the_thrust_is_near_its_maximum():
+    """A vehicle advertising hover thrust 0.85 held 1 m below its reference: the thrust sits within
+    NEAR_MAXIMUM_THRUST of the maximum, so the vertical network (``at_limit = "conditional"``)
+    learns nothing upward; with the authors' "continue" it winds up."""
+    default = AnnPdGains()
+    faithful = replace(default, z_error_governor=False, ann_z=replace(default.ann_z, at_limit="continue"))
+    ref = Reference((0.0, 0.0, -4.0))
+    est = Estimate(0.0, (0.0, 0.0, -3.0), (0.0, 0.0, 0.0))
+    u_ann_z = []
+    for gains in (default, faithful):
+        ctrl = make_controller("annpd", 0.85, gains, seed=2)
+        first = ctrl.update(0.0, ref, est)
+        for k in range(1, 51):
+            last = ctrl.update(k * 0.02, ref, Estimate(k * 0.02, est.position_ned_m, est.velocity_ned_mps))
+        assert last.thrust >= 1.0 - NEAR_MAXIMUM_THRUST
+        u_ann_z.append((first.u_ann[2], last.u_ann[2]))
+    (conditional_first, conditional_last), (faithful_first, faithful_last) = u_ann_z
+    assert conditional_last <= conditional_first
+    assert faithful_last > faithful_first + 0.01

@@ -21,6 +21,7 @@ from annpd_cli.control.gains import (
     AttitudeParams,
     AxisGains,
     ControllerGains,
+    PdAxisGains,
     PidPosGains,
 )
 from annpd_cli.control.hover_thrust import HoverThrustEstimator
@@ -136,7 +137,7 @@ class _AccelerationController(ABC):
         "_z_governor",
     )
 
-    def __init__(self, hover_thrust: float, attitude: AttitudeParams, z_governor: AxisGains | None) -> None:
+    def __init__(self, hover_thrust: float, attitude: AttitudeParams, z_governor: PdAxisGains | None) -> None:
         """``hover_thrust``: the vehicle's MPC_THR_HOVER; ``attitude``: the mapping's limits and mode;
         ``z_governor``: the vertical gains (kp, kd) whose demand the error governor bounds
         (``_governed_vertical_error_m``; None: no governor, the paper's error)."""
@@ -218,7 +219,7 @@ class _AccelerationController(ABC):
         self._last_setpoint = sp
         return sp
 
-    def _governed_vertical_error_m(self, ez_m: float, v_ref_down_mps: float, gains: AxisGains) -> float:
+    def _governed_vertical_error_m(self, ez_m: float, v_ref_down_mps: float, gains: PdAxisGains) -> float:
         """The vertical error (m, NED: > 0 when the vehicle is above its reference) bounded both
         ways: upward by ``_vertical_error_bound_m``; downward by that too and, while the reference
         descends, by what keeps the descent the PD asks in steady flight, v_ref + (kp/kd)·e, within
@@ -292,6 +293,11 @@ def _vertical_error_bound_m(mapper: AccelerationToAttitude, kp_per_s2: float) ->
     gets 2.9 m, a crippled vehicle at hover 0.7 gets 0.42 m."""
     margin_mps2 = GRAVITY_MPS2 * (mapper.thrust_max / mapper.hover_thrust - 1.0)
     return max(GOVERNOR_MARGIN_FRACTION * margin_mps2 / kp_per_s2, GOVERNOR_MIN_ERROR_M)
+
+
+def _pd_part(gains: AxisGains) -> PdAxisGains:
+    """The proportional and derivative gains of a PID axis (what the vertical governor bounds)."""
+    return PdAxisGains(gains.kp_per_s2, gains.kd_per_s)
 
 
 def _all_finite(*values: float) -> bool:
@@ -395,7 +401,7 @@ class PidPosController(_AccelerationController):
 
     def __init__(self, hover_thrust: float, gains: PidPosGains | None = None) -> None:
         gains = gains or PidPosGains()
-        super().__init__(hover_thrust, gains.attitude, gains.z if gains.z_error_governor else None)
+        super().__init__(hover_thrust, gains.attitude, _pd_part(gains.z) if gains.z_error_governor else None)
         limit = gains.integral_limit_mps2 if gains.integrator == "clamped" else math.inf
         self._pid = (
             PidAxis(gains.xy, gains.integrator, limit),
