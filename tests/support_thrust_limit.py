@@ -15,7 +15,8 @@ class ThrustLimitFigures:
     """longest_pinned_s: the longest time the thrust sat at its maximum from ``pinned_from_s``
     after the failure; pinned_episodes: how many times it did for 0.2 s or more; hold_error_m: the
     largest altitude error from ``hold_from_s`` after the failure to the land phase; touchdown_descent_mps:
-    the fastest descent (NED vz) in the second before touchdown."""
+    the fastest descent (NED vz) in the second before the vehicle met the ground (its
+    ground contact or, without one, its touchdown)."""
 
     longest_pinned_s: float
     pinned_episodes: int
@@ -31,7 +32,8 @@ def thrust_limit_figures(
     timed = [(float(row["t_s"]), row) for row in rows]
     failure_s = next(t_s for t_s, row in timed if row["event"].startswith("motor_failure"))
     land_s = next(t_s for t_s, row in timed if row["phase_type"] == "land")
-    touchdown_s = next(t_s for t_s, row in timed if row["event"] == "touchdown")
+    # The vehicle meets the ground first; the land detector's touchdown comes up to seconds later.
+    touchdown_s = next(t_s for t_s, row in timed if row["event"] in ("ground_contact", "touchdown"))
     runs, start = [], None
     for t_s, row in timed:
         pinned = (
