@@ -113,10 +113,11 @@ class _AccelerationController(ABC):
     at a limit).
 
     At the thrust limit (docs/controller.md, "At the thrust limit"): with a vertical error governor
-    (``z_governor_kp_per_s2``) the vertical error the subclass acts on is bounded so that its
-    proportional demand fits the thrust margin; that bound and the mapping's cuts are the limits
-    (``_limits``) against which the subclass's learning or integrator takes no step further
-    (``gains.AT_LIMIT_MODES``).
+    (``z_governor``) the vertical error the subclass acts on is bounded so that its proportional
+    demand fits the thrust margin, and while the reference descends so that the descent it asks
+    stays within ``DESCENT_TOLERANCE_MPS`` of the reference's; that bound, the mapping's cuts and a
+    thrust within ``NEAR_MAXIMUM_THRUST`` of the maximum are the limits (``_limits``) against which
+    the subclass's learning or integrator takes no step further (``gains.AT_LIMIT_MODES``).
 
     dt_s is the vehicle-clock time since the last valid step (0 on the first step after
     ``reset``, so nothing is integrated or learnt from it). Faults return the last safe setpoint

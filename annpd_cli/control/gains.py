@@ -182,9 +182,10 @@ class AnnPdGains:
     ann_z: AnnParams = ANN_Z_DEFAULT
     z_error_governor: bool = True
     """True: the vertical position error the PD (and so the network) acts on is bounded so that
-    kp·e asks for at most a share of the thrust margin the hover-thrust estimate leaves
-    (``controllers._vertical_error_bound_m``; docs/controller.md, "At the thrust limit"); False:
-    the paper's error, unbounded."""
+    kp·e asks for at most a share of the thrust margin the hover-thrust estimate leaves, and while
+    the reference descends so that the descent asked stays within 0.25 m/s of the reference's
+    (``controllers._governed_vertical_error_m``; docs/controller.md, "At the thrust limit");
+    False: the paper's error, unbounded."""
     attitude: AttitudeParams = field(default_factory=AttitudeParams)
 
 
