@@ -18,6 +18,8 @@ and lands by touchdown (no AUTO.LAND fallback), ANN-PD and PID_FCU within 1 m of
 (the authors' unclamped integrator) within 2 m; PX4's own console says the rotor was stopped. The
 diverting flight: the model-free detector finds the rotor within 2 s of the cut (SIH has no ESC
 telemetry and PX4 flags no motor it stopped on request) and ANN-PD lands within 1.5 m of the site.
+The crippled hexarotor near full thrust (that mission and ``sih_thrust_limit.toml``, ANN-PD and
+PID_pos) must hold its height without the limit cycle and land softly as well.
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ from pathlib import Path
 import pytest
 import support_px4_sitl as px4_sitl
 from support_cli import REPO
+from support_files import read_csv_rows
+from support_thrust_limit import thrust_limit_figures
 
 MISSIONS = REPO / "missions"
 SKIP_REASON = px4_sitl.skip_reason()
@@ -114,3 +118,24 @@ def test_a_rotor_stopped_from_a_second_terminal_is_found_and_annpd_diverts_to_th
     assert summary["response"]["action"] == "divert", summary["response"]
     found = {name: round(detection["t_s"], 2) for name, detection in by.items()}
     print(f"cut before t = {cut_by_s:.2f} s; found at {found}; landing {summary['landing']}")
+
+
+@needs_px4
+@pytest.mark.xfail(
+    reason="not yet met on PX4 SITL's SIH hexarotor: docs/results.md, 'A crippled vehicle near full thrust'",
+    strict=False,
+)
+@pytest.mark.parametrize("mission", ["sih_paper.toml", "sih_thrust_limit.toml"])
+@pytest.mark.parametrize("controller", ["annpd", "pid"])
+def test_the_crippled_hexarotor_holds_its_height_without_a_limit_cycle(controller, mission, tmp_path):
+    """After rotor 1 stops, the hexarotor near full thrust: from 3 s after the failure the altitude
+    within 0.5 m of the reference (PX4's own loop: 0.40-0.89 m), the thrust never at its maximum
+    for more than 0.5 s at a time from 2 s after it, touchdown descending at most 1.0 m/s
+    (docs/controller.md, "At the thrust limit")."""
+    flight, _ = _fly_on_px4(mission, controller, tmp_path, "--set-params")
+    _check_landed_by_touchdown(flight, _summary(tmp_path), LANDING_BOUND_M[controller])
+    (path,) = tmp_path.glob("*/flight.csv")
+    figures = thrust_limit_figures(read_csv_rows(path), hold_from_s=3.0)
+    assert figures.hold_error_m <= 0.5, figures
+    assert figures.longest_pinned_s <= 0.5, figures
+    assert figures.touchdown_descent_mps <= 1.0, figures

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, TypeVar
 from annpd_cli.control.ann import HIDDEN_LAYERS, SlidingModeANN
 from annpd_cli.control.attitude import MAPPINGS, AccelerationToAttitude
 from annpd_cli.control.gains import (
+    AT_LIMIT_MODES,
     GAINS_BY_CONTROLLER,
     AnnParams,
     AttitudeParams,
@@ -52,7 +53,14 @@ CONTROLLER_KEY = "controller"
 """The top-level key that says whose gains a file holds (``"annpd"``, ``"pid"`` or ``"fcu"``)."""
 
 # Fields whose value is one of a fixed set of names.
-_CHOICES = {"integrator": INTEGRATORS, "mapping": MAPPINGS, "hidden": HIDDEN_LAYERS}
+_CHOICES = {
+    "integrator": INTEGRATORS,
+    "mapping": MAPPINGS,
+    "hidden": HIDDEN_LAYERS,
+    "at_limit": AT_LIMIT_MODES,
+    "xy_at_limit": AT_LIMIT_MODES,
+    "z_at_limit": AT_LIMIT_MODES,
+}
 # A hover thrust inside PX4's MPC_THR_HOVER range, only to dry-build the attitude mapping.
 _CHECK_HOVER_THRUST = 0.5
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
