@@ -1,90 +1,160 @@
-"""Throughput of ``annpd sweep``: the process pool on 1 and 2 cores, and a local Ray instance.
+"""What a study's flight costs: ``annpd sweep``'s flights per second on 1 and 2 jobs, each flight's
+wall time beyond its own lockstep loop, and Ray local.
 
-Goals: 2 cores ≥ 1.8 × one core; Ray local within 10 % of the process pool's time for
-100 flights. Each run is a fresh study of short flights (missions/hover.toml, 31 s of flight,
-about 2.5 s of wall time in lockstep) in a temporary folder, timed from the command's start to its
-end. "1 core" and "2 cores" are ``taskset -c 0`` and ``taskset -c 0,1`` (where taskset exists), so
-that the one-core run cannot borrow the second core for the vehicle's process. The CPU seconds
-used (all children) are printed too: on a shared machine they tell load from a slow engine. The Ray
-run happens inside a private network namespace (``unshare -n`` with loopback up, as root), as in
-the tests, so that nothing leaves the machine; without one it is skipped.
+Each run is a fresh study of short flights (``missions/hover.toml``, PID_pos, seeds 1..N: 31 s of
+flight each) in a temporary folder, timed from the command's start to its end. "1 job" runs under
+``taskset -c 0`` and "2 jobs" under ``taskset -c 0,1`` (where taskset exists), so that one job
+cannot borrow the second core for its vehicle. The CPU seconds of all children are printed too: on
+a shared machine they tell load from a slow engine.
 
-    python benchmarks/bench_sweep.py [--flights 100] [--no-ray] [--no-one-core]
+The loop's own time is what each flight's vehicle measured, from its first sample to its last (the
+``after W s wall`` of its ``vehicle.log``'s last line); the overhead is the rest of the wall time
+per flight: ``slots × wall / flights - mean loop``, as a share of the wall time per flight. Both
+engines are measured alternately (``--rounds``), because two processes in lockstep run at very
+different speeds from one minute to the next on a shared machine: compare only numbers of one run.
 
-Run it on an otherwise idle machine: the numbers are wall-clock times.
+The cold engine (each flight a fresh ``annpd fly`` process and vehicle process) is chosen with
+``ANNPD_STUDY_WORKERS=cold``; the default keeps warm workers. The Ray run happens inside a private
+network namespace (``unshare -rn``, loopback only), as in the tests; without one it is skipped.
+
+    python benchmarks/bench_sweep.py [--flights 40] [--rounds 2] [--engines cold,warm] [--ray]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import re
 import resource
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "tests"))
 from support_cli import private_netns_prefix  # noqa: E402 (the tests' helper, beside them)
 
+_LOOP_WALL = re.compile(r"sim: stopped at vehicle t=[\d.]+ s after (?P<wall_s>[\d.]+) s wall")
 
-def time_sweep(flights: int, jobs: int, ray: bool, netns: list[str]) -> tuple[float, float]:
-    """Wall and CPU seconds for one fresh ``annpd sweep`` of ``flights`` hover flights (PID_pos,
-    seeds 1..N), on the first ``jobs`` cores."""
+
+@dataclass(frozen=True)
+class Run:
+    """One sweep: its wall and CPU seconds and each flight's loop time (vehicle-measured)."""
+
+    engine: str
+    jobs: int
+    flights: int
+    wall_s: float
+    cpu_s: float
+    loop_s: list[float]
+
+    @property
+    def flights_per_s(self) -> float:
+        return self.flights / self.wall_s
+
+    @property
+    def overhead(self) -> float:
+        """Share of the wall time per flight (per slot) beyond the flight's own loop."""
+        per_flight_s = self.jobs * self.wall_s / self.flights
+        return (per_flight_s - statistics.mean(self.loop_s)) / per_flight_s
+
+    def line(self) -> str:
+        return (
+            f"{self.engine:>5} {self.jobs} job(s): {self.wall_s:6.1f} s wall, {self.flights_per_s:5.2f} flights/s, "
+            f"{self.cpu_s:6.1f} CPU s, loop {statistics.mean(self.loop_s):.3f} s/flight "
+            f"(min {min(self.loop_s):.3f}, max {max(self.loop_s):.3f}), overhead {100 * self.overhead:5.1f} %"
+        )
+
+
+def time_sweep(engine: str, flights: int, jobs: int, ray: bool, netns: list[str]) -> Run:
+    """One fresh ``annpd sweep`` of ``flights`` hover flights on the first ``jobs`` cores."""
     with tempfile.TemporaryDirectory(prefix="annpd-bench-") as folder:
         study = Path(folder) / "bench.toml"
         study.write_text(
             f'name = "bench"\nmission = "{REPO / "missions" / "hover.toml"}"\ncontrollers = ["pid"]\n'
             f'seeds = "1-{flights}"\n'
         )
-        command = [sys.executable, "-m", "annpd_cli", "sweep", str(study), "--out", str(Path(folder) / "out")]
+        out = Path(folder) / "out"
+        command = [sys.executable, "-m", "annpd_cli", "sweep", str(study), "--out", str(out)]
         command += ["--jobs", str(jobs), "--json"] + (["--ray", "auto"] if ray else [])
         taskset = shutil.which("taskset")
         pin = [taskset, "-c", ",".join(str(cpu) for cpu in range(jobs))] if taskset else []
+        env = dict(os.environ, ANNPD_STUDY_WORKERS=engine)
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
-        done = subprocess.run([*netns, *pin, *command], capture_output=True, text=True, cwd=REPO)
+        done = subprocess.run([*netns, *pin, *command], capture_output=True, text=True, cwd=REPO, env=env)
         elapsed = time.perf_counter() - start
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         if done.returncode != 0:
-            raise SystemExit(f"sweep failed: {done.stderr.strip().splitlines()[-1:]}")
+            raise SystemExit(f"sweep failed: {done.stderr.strip().splitlines()[-3:]}")
         cpu_s = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-        return elapsed, cpu_s
+        loops = [_loop_s(log) for log in out.rglob("vehicle.log")]
+        if len(loops) != flights:
+            raise SystemExit(f"expected {flights} vehicle logs, found {len(loops)}")
+        return Run(engine + (" ray" if ray else ""), jobs, flights, elapsed, cpu_s, loops)
+
+
+def _loop_s(vehicle_log: Path) -> float:
+    """The wall seconds the vehicle's loop ran, from its log's last line."""
+    match = _LOOP_WALL.search(vehicle_log.read_text(encoding="utf-8", errors="replace"))
+    if match is None:
+        raise SystemExit(f"{vehicle_log}: no 'stopped at' line")
+    return float(match["wall_s"])
+
+
+def _spread(values: list[float]) -> str:
+    return f"{statistics.median(values):.2f} (min {min(values):.2f}, max {max(values):.2f})"
+
+
+def report(runs: list[Run], engines: list[str]) -> None:
+    """Per engine: flights/s and overhead, median and spread; then warm over cold and 2 jobs over 1."""
+    for engine in engines:
+        for jobs in (1, 2):
+            mine = [run for run in runs if run.engine == engine and run.jobs == jobs]
+            if mine:
+                print(
+                    f"{engine:>5} {jobs} job(s), {len(mine)} run(s): flights/s {_spread([r.flights_per_s for r in mine])}, "
+                    f"overhead % {_spread([100 * r.overhead for r in mine])}"
+                )
+        one = [r.flights_per_s for r in runs if r.engine == engine and r.jobs == 1]
+        two = [r.flights_per_s for r in runs if r.engine == engine and r.jobs == 2]
+        if one and two:
+            ratios = [b / a for a, b in zip(one, two, strict=False)]
+            print(f"{engine:>5} 2 jobs over 1 (per round): {_spread(ratios)}")
+    if "cold" in engines and "warm" in engines:
+        for jobs in (1, 2):
+            cold = [r.flights_per_s for r in runs if r.engine == "cold" and r.jobs == jobs]
+            warm = [r.flights_per_s for r in runs if r.engine == "warm" and r.jobs == jobs]
+            if cold and warm:
+                ratios = [w / c for c, w in zip(cold, warm, strict=False)]
+                print(f"warm over cold, {jobs} job(s) (per round): {_spread(ratios)} (goal >= 3x)")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--flights", type=int, default=100)
-    parser.add_argument("--no-ray", action="store_true")
-    parser.add_argument("--no-one-core", action="store_true", help="skip the 1-core run (the longest)")
+    parser.add_argument("--flights", type=int, default=40)
+    parser.add_argument("--rounds", type=int, default=2, help="each engine and job count this many times, alternated")
+    parser.add_argument("--engines", default="cold,warm", help="comma-separated: cold, warm")
+    parser.add_argument("--jobs", default="1,2", help="comma-separated job counts")
+    parser.add_argument("--ray", action="store_true", help="also a local Ray instance, 2 jobs, per engine")
     args = parser.parse_args()
+    engines = args.engines.split(",")
     netns = private_netns_prefix()
-    one = None
-    if not args.no_one_core:
-        one, one_cpu = time_sweep(args.flights, 1, False, netns)
-        print(f"process pool, 1 core:  {one:7.1f} s  ({args.flights / one:5.2f} flights/s, {one_cpu:6.1f} CPU s)")
-    two, two_cpu = time_sweep(args.flights, 2, False, netns)
-    rate = f"({args.flights / two:5.2f} flights/s, {two_cpu:6.1f} CPU s)"
-    speed_up = f"  speed-up {one / two:4.2f}x (goal >= 1.8x)" if one is not None else ""
-    print(f"process pool, 2 cores: {two:7.1f} s  {rate}{speed_up}")
-    if args.no_ray:
-        return
-    if not netns or not _has_ray():
-        print("Ray local: skipped (needs Ray and a private network namespace: unshare -n, as root)")
-        return
-    ray, _ = time_sweep(args.flights, 2, True, netns)  # Ray's workers are not our children: no CPU s
-    rate = f"({args.flights / ray:5.2f} flights/s)"
-    print(
-        f"Ray local, 2 CPUs:     {ray:7.1f} s  {rate}  {100 * (ray / two - 1):+5.1f} % vs the pool (goal within 10 %)"
-    )
-
-
-def _has_ray() -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec("ray") is not None
+    runs: list[Run] = []
+    for _ in range(args.rounds):
+        for jobs in (int(text) for text in args.jobs.split(",")):
+            for engine in engines:
+                runs.append(time_sweep(engine, args.flights, jobs, False, netns))
+                print(runs[-1].line(), flush=True)
+        if args.ray and netns:
+            for engine in engines:
+                print(time_sweep(engine, args.flights, 2, True, netns).line(), flush=True)
+    report(runs, engines)
 
 
 if __name__ == "__main__":
