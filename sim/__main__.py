@@ -5,7 +5,10 @@ status 0 and the endpoint's counters on stderr. With ``--exit-with-parent`` it a
 status 0, once the process that started it has gone and the vehicle is disarmed: an orphaned
 vehicle flies on (its offboard-loss failsafe lands it) rather than vanishing in the air. With
 ``--args-on-stdin`` it loads its modules first and then reads the rest of its command line from
-standard input, so that a client can start it before it knows the mission.
+standard input, so that a client can start it before it knows the mission. With ``--serve`` as
+well it flies one command line after another: once a run is stopped (SIGTERM or SIGINT) it prints
+``sim: ready`` on stdout and reads the next line, and each run is built from its arguments alone,
+as a fresh process would build it (a study's warm worker keeps its vehicle this way).
 """
 
 from __future__ import annotations
@@ -216,6 +219,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="load, then read the rest of the command line from standard input: one line, a JSON array "
         "of strings (end of input first: exit 0 at once)",
     )
+    parser.add_argument(
+        "--serve",
+        action="store_true",
+        help="with --args-on-stdin: after each run is stopped, print 'sim: ready' on stdout and read the "
+        "next command line (end of input: exit 0); each run starts from the state a fresh process has",
+    )
     return parser
 
 
@@ -346,14 +355,36 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.version:
         print(f"sim: core {core_text()}")
         return 0
-    log_file = args.log_file
-    more: list[str] = []
-    if args.args_on_stdin:
+    if not args.args_on_stdin:
+        return run(parser, args, [], _StopFlag())
+    if not args.serve:
+        stdin_args = read_stdin_args(parser)
+        return 0 if stdin_args is None else run(parser, args, stdin_args, _StopFlag())
+    return serve(parser, argv)
+
+
+def serve(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
+    """``--serve``: one run per command line on stdin, each from a namespace parsed afresh, until end
+    of input (0) or a run that fails (its status). Between runs standard error is /dev/null, so that
+    a run's log (``--log-file``) holds only its own lines."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    while True:
+        # The stop flag is set before the command line is read: a signal for this run may come as
+        # soon as the client has written it. The client signals each run once and waits for "ready".
+        stop = _StopFlag()
         stdin_args = read_stdin_args(parser)
         if stdin_args is None:
             return 0
-        more = stdin_args
-        log_file = _log_file_in(more) or log_file
+        status = run(parser, parser.parse_args(argv), stdin_args, stop)
+        if status != 0:
+            return status
+        os.dup2(devnull, 2)
+        print("sim: ready", flush=True)
+
+
+def run(parser: argparse.ArgumentParser, args: argparse.Namespace, more: list[str], stop: _StopFlag) -> int:
+    """One run of the vehicle on ``args`` and the ``more`` arguments read from stdin, until ``stop``."""
+    log_file = _log_file_in(more) or args.log_file
     if log_file is not None:
         try:
             redirect_stderr(log_file)
@@ -369,10 +400,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"sim: {exc}", file=sys.stderr)
         return 2
     parent_watch = _ParentWatch(os.getppid()) if args.exit_with_parent else None
-    stop = _StopFlag()
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
-
     vehicle = Vehicle(
         VehicleConfig(
             seed=args.seed,
@@ -399,7 +428,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     speed_text = "max" if args.speed is None else f"{args.speed:g}"
     links = ", ".join(f"{link.name} {link.transport.describe()}" for link in endpoint.links)
     print(f"sim: listening {links}, sysid {sysid}, speed {speed_text}, core {core_text()}", flush=True)
-    # Everything built so far lives as long as the process: keep it out of the cyclic collector,
+    # Everything built so far lives as long as the run: keep it out of the cyclic collector,
     # and collect the young generation less often (the loop makes no cycles, only short-lived
     # tuples and messages that reference counting frees).
     gc.freeze()
@@ -410,7 +439,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         endpoint.run(lambda: stop.stop or (parent_watch is not None and parent_watch.done(vehicle)))
     finally:
         endpoint.close()
-    wall_s = time.monotonic() - wall_start_s
+    _print_stopped(vehicle, endpoint, clock, time.monotonic() - wall_start_s)
+    return 0
+
+
+def _print_stopped(vehicle: Vehicle, endpoint: Endpoint, clock: Clock, wall_s: float) -> None:
+    """The run's last line on stderr: vehicle and wall time, speed, CPU and the endpoint's counters."""
     vehicle_s = vehicle.time_us / 1e6
     if endpoint.last_handler_error is not None:
         print(f"sim: last handler error: {endpoint.last_handler_error}", file=sys.stderr, flush=True)
@@ -423,7 +457,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         file=sys.stderr,
         flush=True,
     )
-    return 0
 
 
 if __name__ == "__main__":
