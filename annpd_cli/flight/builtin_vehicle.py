@@ -8,6 +8,11 @@ Its start-up (Python, numpy, pymavlink: about 0.25 s) can run before its command
 in this process hands that process its command line instead of starting a new one. The ``annpd``
 entry point preloads when the command flies the built-in vehicle, so that the vehicle loads while
 annpd loads and reads the mission.
+
+A process that flies many flights (a study's warm worker) calls :func:`keep_vehicles_warm`: its
+vehicle is then ``python -m sim --args-on-stdin --serve``, and :meth:`BuiltinVehicle.stop` hands
+it back for the next flight once it says ``sim: ready`` (a vehicle that does not is killed, and the
+next flight starts a new one). Each flight still has its own command line, ports and log.
 """
 
 from __future__ import annotations
@@ -17,7 +22,6 @@ import errno
 import json
 import os
 import re
-import select
 import signal
 import socket
 import subprocess
@@ -29,7 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO
 
-from annpd_cli.flight.processes import stop_process
+from annpd_cli.flight.processes import LineReader, stop_process
 
 # PX4 SITL's ports for instance N (ROMFS/px4fmu_common/init.d-posix/px4-rc.mavlink); instances
 # above 9 would collide with the ground-station port 14550, as in PX4, so we stop at 9.
@@ -101,14 +105,17 @@ def _vehicle_environment() -> dict[str, str]:
 class PreloadedVehicle:
     """A ``python -m sim --args-on-stdin`` process: it loads its modules, then waits for its command
     line on stdin. Its stderr goes to an unlinked temporary file until then; the vehicle copies that
-    into its log (``--log-file``) once it has its command line."""
+    into its log (``--log-file``) once it has its command line. With ``serve`` it is started with
+    ``--serve`` and keeps its stdin open: it flies one command line after another."""
 
-    def __init__(self) -> None:
+    def __init__(self, serve: bool = False) -> None:
+        self.serve = serve
+        self.stdout = LineReader()  # the lines it prints: "listening" per run, "ready" after each with serve
         # Held until launch(); closed there or in discard() (not a with-block: it outlives __init__).
         self._stderr: IO[bytes] | None = tempfile.TemporaryFile()  # noqa: SIM115
         # Its own process group, as in BuiltinVehicle.spawn: a Ctrl-C reaches annpd, which lands first.
         self.process: subprocess.Popen[bytes] = subprocess.Popen(
-            [*SIM_COMMAND, "--args-on-stdin"],
+            [*SIM_COMMAND, "--args-on-stdin", *(["--serve"] if serve else [])],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=self._stderr,
@@ -123,7 +130,10 @@ class PreloadedVehicle:
         assert stdin is not None  # stdin=PIPE
         try:
             stdin.write(json.dumps(args).encode() + b"\n")
-            stdin.close()
+            if self.serve:
+                stdin.flush()
+            else:
+                stdin.close()
         except OSError:  # BrokenPipeError: it exited while loading
             self.discard()
             return None
@@ -144,6 +154,7 @@ class PreloadedVehicle:
 
 
 _preloaded: PreloadedVehicle | None = None
+_keep_warm = False
 
 
 def preload() -> None:
@@ -151,8 +162,26 @@ def preload() -> None:
     one that nothing takes exits when this process does."""
     global _preloaded
     if _preloaded is None:
-        _preloaded = PreloadedVehicle()
+        _preloaded = PreloadedVehicle(serve=_keep_warm)
         atexit.register(_discard_preloaded)
+
+
+def keep_vehicles_warm() -> None:
+    """From now on each vehicle this process starts serves the next flight too (``--serve``), and
+    one is loading already: for a process that flies many flights, one after another."""
+    global _keep_warm
+    _keep_warm = True
+    _discard_preloaded()  # one started without --serve
+    preload()
+
+
+def _hand_back(preloaded: PreloadedVehicle) -> None:
+    """A served vehicle that said ``sim: ready``: the next spawn in this process takes it."""
+    global _preloaded
+    if _preloaded is None:
+        _preloaded = preloaded
+    else:
+        preloaded.discard()
 
 
 def _take_preloaded() -> PreloadedVehicle | None:
@@ -203,6 +232,9 @@ class BuiltinVehicle:
         self.log_path = log_path
         self.process: subprocess.Popen[bytes] | None = None
         self._deadline_s = 0.0  # wall clock (monotonic) by which the spawned vehicle must be listening
+        self._stdout = LineReader()
+        self._served: PreloadedVehicle | None = None  # a --serve vehicle flying this flight, handed back at stop
+        self._terminated = False  # a served vehicle gets one SIGTERM per flight (a second would stop the next)
 
     def spawn(self) -> None:
         """Start the process (or hand a preloaded one its command line, see :func:`preload`);
@@ -211,10 +243,14 @@ class BuiltinVehicle:
         pymavlink)."""
         self._deadline_s = time.monotonic() + self.START_TIMEOUT_S
         preloaded = _take_preloaded()
+        if preloaded is None and _keep_warm:
+            preloaded = PreloadedVehicle(serve=True)
         if preloaded is not None:
             log_args = ["--log-file", os.path.abspath(self.log_path)] if self.log_path else []
             self.process = preloaded.launch(self.sim_args + log_args)
             if self.process is not None:
+                self._stdout = preloaded.stdout
+                self._served = preloaded if preloaded.serve else None
                 return
         # The child keeps its own copy of the log file's descriptor; ours closes once it has started.
         with open(self.log_path, "wb") if self.log_path else nullcontext(subprocess.DEVNULL) as stderr:
@@ -236,25 +272,18 @@ class BuiltinVehicle:
         """
         process = self.process
         assert process is not None, "spawn() first"
-        stdout = process.stdout
-        assert stdout is not None  # stdout=PIPE
-        line = b""
-        while b"\n" not in line:
-            if process.poll() is not None:
-                said = self._last_log_line()
-                raise VehicleStartError(
-                    f"the built-in vehicle exited with status {process.returncode} at start"
-                    + (f": {said}" if said else "")
-                    + (f" (see {self.log_path})" if self.log_path else "")
-                )
-            remaining = self._deadline_s - time.monotonic()
-            if remaining <= 0:
-                self.stop()
-                raise VehicleStartError(f"the built-in vehicle did not start within {self.START_TIMEOUT_S:g} s")
-            ready, _, _ = select.select([stdout], [], [], min(remaining, 0.2))
-            if ready:
-                line += os.read(stdout.fileno(), 4096)
-        first_line = line.decode(errors="replace").split("\n", 1)[0]
+        line = self._stdout.read_line(process, self._deadline_s)
+        if line is None and process.poll() is None and time.monotonic() >= self._deadline_s:
+            self.stop()
+            raise VehicleStartError(f"the built-in vehicle did not start within {self.START_TIMEOUT_S:g} s")
+        if line is None:
+            said = self._last_log_line()
+            raise VehicleStartError(
+                f"the built-in vehicle exited with status {process.wait()} at start"
+                + (f": {said}" if said else "")
+                + (f" (see {self.log_path})" if self.log_path else "")
+            )
+        first_line = line.decode(errors="replace")
         match = _LISTENING.search(first_line)
         if match is None:
             self.stop()
@@ -282,9 +311,23 @@ class BuiltinVehicle:
     def terminate(self) -> None:
         """SIGTERM without waiting: the vehicle stops cleanly while the caller gets on (``stop`` then
         waits for it)."""
-        if self.process is not None and self.process.poll() is None:
+        if self.process is not None and self.process.poll() is None and not self._terminated:
             self.process.send_signal(signal.SIGTERM)
+            self._terminated = self._served is not None
 
     def stop(self, timeout_s: float = 5.0) -> int | None:
-        """SIGTERM, then SIGKILL after ``timeout_s``; returns the exit status (None if never spawned)."""
-        return None if self.process is None else stop_process(self.process, signal.SIGTERM, timeout_s)
+        """SIGTERM, then SIGKILL after ``timeout_s``; returns the exit status (None if never spawned).
+        A served vehicle (:func:`keep_vehicles_warm`) that says ``sim: ready`` within ``timeout_s``
+        instead goes back for the next flight, still running: 0."""
+        if self.process is None:
+            return None
+        served, self._served = self._served, None
+        if served is not None:
+            self.terminate()
+            deadline_s = time.monotonic() + timeout_s
+            while (line := self._stdout.read_line(self.process, deadline_s)) is not None:
+                if line == b"sim: ready":
+                    _hand_back(served)
+                    return 0
+            served.discard()
+        return stop_process(self.process, signal.SIGTERM, timeout_s)
