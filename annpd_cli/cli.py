@@ -680,12 +680,19 @@ def main() -> None:
     # are tiny and its parallelism is flights in processes (and the vehicle in its own), so one
     # thread each: set before numpy is first imported, inherited by those processes; a user's setting wins.
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    sys.exit(run_command(sys.argv[1:]))
+
+
+def run_command(args: list[str]) -> int:
+    """Run the ``annpd`` command line ``args`` (without the program's name) in this process and
+    return its exit status: what ``main`` does, short of exiting (a study's warm worker flies
+    ``annpd fly`` command lines this way). A bug's exception propagates."""
     try:
-        work = app(standalone_mode=False)
+        work = app(args=args, prog_name="annpd", standalone_mode=False)
         status = work() if callable(work) else work
     except BaseException as error:  # noqa: BLE001 - every error is one line (or a bug's traceback)
         status = _exit_status(error)
-    sys.exit(status if isinstance(status, int) else 0)
+    return status if isinstance(status, int) else 0
 
 
 if __name__ == "__main__":

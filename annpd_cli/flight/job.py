@@ -124,10 +124,15 @@ def run_flight_job(job: FlightJob, cancel: threading.Event | None = None) -> Fli
         except BaseException:
             stop_process(process, signal.SIGINT, CANCEL_GRACE_S)
             raise
+    return flight_result(job, process.returncode, stdout, stderr)
+
+
+def flight_result(job: FlightJob, returncode: int, stdout: str, stderr: str) -> FlightResult:
+    """The result of ``job`` from what its ``annpd fly`` printed and its exit status."""
     error = None
-    if process.returncode != 0:
-        error = (stderr.strip().splitlines() or [f"exit status {process.returncode}"])[-1]
-    return FlightResult(job, _last_json_object(stdout), _newest_log_dir(job.log_root), error, process.returncode)
+    if returncode != 0:
+        error = (stderr.strip().splitlines() or [f"exit status {returncode}"])[-1]
+    return FlightResult(job, _last_json_object(stdout), newest_log_dir(job.log_root), error, returncode)
 
 
 def run_flight_jobs(
@@ -168,7 +173,7 @@ def _last_json_object(stdout: str) -> dict[str, Any] | None:
     return value if isinstance(value, dict) else None
 
 
-def _newest_log_dir(log_root: Path) -> Path | None:
+def newest_log_dir(log_root: Path) -> Path | None:
     """The last (by name: the UTC stamp) folder in ``log_root`` that holds a ``flight.csv``."""
     if not log_root.is_dir():
         return None

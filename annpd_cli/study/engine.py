@@ -2,9 +2,12 @@
 ``ray_engine``; ``engine_choice.make_engine`` picks one for ``--jobs`` and ``--ray``.
 
 A flight of a study is plain data (``StudyFlight``: its mission bundle, controller, seed, gains
-text) that pickles to any worker; ``fly_study_flight`` flies it there as one ``annpd fly --speed
-max`` child process with its own built-in vehicle and ports (``annpd_cli.flight.job``), exactly as
-``annpd compare`` flies one. The engine only decides where. Each flight's summary comes back to
+text) that pickles to any worker; ``fly_study_flight`` flies it there as ``annpd fly --speed max``
+with its own built-in vehicle, ports and log folder. By default in a warm worker
+(``annpd_cli.flight.worker``: one process that keeps its imports and its vehicle process across
+flights; one per slot); with ``ANNPD_STUDY_WORKERS=cold`` as a fresh child process pair per flight
+(``annpd_cli.flight.job``), as ``annpd compare`` flies one, the same results bit for bit at about
+a third of the speed. The engine only decides where. Each flight's summary comes back to
 the caller (``FlownFlight``); its log folder stays where it was flown, under the study's output
 folder when the worker can write there, else under the worker's temporary folder, and the
 result names the host and the path.
@@ -12,6 +15,7 @@ result names the host and the path.
 
 from __future__ import annotations
 
+import atexit
 import concurrent.futures
 import hashlib
 import json
@@ -21,17 +25,30 @@ import tempfile
 import threading
 from abc import ABC, abstractmethod
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-from annpd_cli.flight.job import FlightJob, run_flight_job
+from annpd_cli.flight.job import FlightJob, FlightResult, run_flight_job
+from annpd_cli.flight.worker import FlightWorker
 from annpd_cli.study.bundle import MissionBundle
 from annpd_cli.study.files import write_text_atomically
 
 FLIGHT_ABORTED = 1
 """``annpd fly``'s exit status for a flight that did not succeed (cli.EXIT_FAILED)."""
+
+WORKERS_ENV = "ANNPD_STUDY_WORKERS"
+"""Environment variable: ``cold`` flies every study flight as a fresh process pair; else warm workers."""
+
+FlightRunner = Callable[[FlightJob, threading.Event | None], FlightResult]
+"""Flies one job and waits for it: ``run_flight_job`` or a warm worker's ``FlightWorker.run``."""
+
+
+def warm_workers() -> bool:
+    """True unless ``ANNPD_STUDY_WORKERS=cold`` asks for a fresh process pair per flight."""
+    return os.environ.get(WORKERS_ENV, "warm") != "cold"
 
 
 class EngineError(RuntimeError):
@@ -76,8 +93,11 @@ class FlownFlight:
     log_dir: str | None
 
 
-def fly_study_flight(flight: StudyFlight, cancel: threading.Event | None = None) -> FlownFlight:
-    """Fly ``flight`` here: write its mission (and gains) files, run ``annpd fly`` on them, wait.
+def fly_study_flight(
+    flight: StudyFlight, cancel: threading.Event | None = None, runner: FlightRunner = run_flight_job
+) -> FlownFlight:
+    """Fly ``flight`` here: write its mission (and gains) files, run ``annpd fly`` on them with
+    ``runner`` (a fresh process, or a warm worker's), wait.
 
     Never raises for a failed flight (files that cannot be written are its error too); ``cancel``
     stops it (``run_flight_job``).
@@ -95,12 +115,28 @@ def fly_study_flight(flight: StudyFlight, cancel: threading.Event | None = None)
     except OSError as exc:
         return FlownFlight(flight, None, f"cannot write the flight's files on {host}: {exc}", host, None)
     job = FlightJob(mission_path, flight.controller, flight.seed, base / flight.log_subdir, "max", gains_path)
-    result = run_flight_job(job, cancel)
+    result = runner(job, cancel)
     summary = result.summary
     if summary is None and result.returncode == FLIGHT_ABORTED and result.log_dir is not None:
         summary = _summary_of_aborted_flight(result.log_dir)
     log_dir = str(result.log_dir) if result.log_dir is not None else None
     return FlownFlight(flight, summary, result.error, host, log_dir)
+
+
+_process_worker: FlightWorker | None = None
+
+
+def fly_study_flight_in_process_worker(flight: StudyFlight) -> FlownFlight:
+    """``fly_study_flight`` in this process's own warm worker (unless ``warm_workers()`` says no),
+    for an engine whose worker processes run one flight at a time (a Ray worker): started at the
+    first flight, ended with this process."""
+    global _process_worker
+    if not warm_workers():
+        return fly_study_flight(flight)
+    if _process_worker is None:
+        _process_worker = FlightWorker()
+        atexit.register(_process_worker.close)
+    return fly_study_flight(flight, None, _process_worker.run)
 
 
 def _summary_of_aborted_flight(log_dir: Path) -> dict[str, Any] | None:
@@ -174,15 +210,28 @@ class Engine(ABC):
 
 
 class LocalEngine(Engine):
-    """Flights as child processes of this machine, ``jobs`` at a time (a thread waits on each)."""
+    """Flights in child processes of this machine, ``jobs`` at a time (a thread waits on each): one
+    warm worker per slot (``warm_workers()``), else a fresh process pair per flight."""
 
     def __init__(self, jobs: int) -> None:
         self.slots = max(1, jobs)
-        self.where = f"{self.slots} local process{'es' if self.slots > 1 else ''}"
+        warm = warm_workers()
+        self.where = f"{self.slots} local {'warm worker' if warm else 'process'}{'s' if self.slots > 1 else ''}"
         self._cancel = threading.Event()
         self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=self.slots, thread_name_prefix="flight")
         self._running: set[concurrent.futures.Future[FlownFlight]] = set()
         self._queue: deque[StudyFlight] = deque()
+        self._workers = [FlightWorker() for _ in range(self.slots)] if warm else []
+        self._idle = list(self._workers)  # a flight takes one and gives it back (a slot has one at most)
+
+    def _fly(self, flight: StudyFlight, cancel: threading.Event) -> FlownFlight:
+        if not self._workers:
+            return fly_study_flight(flight, cancel)
+        worker = self._idle.pop()
+        try:
+            return fly_study_flight(flight, cancel, worker.run)
+        finally:
+            self._idle.append(worker)
 
     def submit(self, flight: StudyFlight) -> None:
         self._queue.append(flight)
@@ -190,7 +239,7 @@ class LocalEngine(Engine):
 
     def _fill(self) -> None:
         while self._queue and len(self._running) < self.slots:
-            self._running.add(self._pool.submit(fly_study_flight, self._queue.popleft(), self._cancel))
+            self._running.add(self._pool.submit(self._fly, self._queue.popleft(), self._cancel))
 
     @property
     def pending(self) -> int:
@@ -217,3 +266,5 @@ class LocalEngine(Engine):
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
+        for worker in self._workers:
+            worker.close()

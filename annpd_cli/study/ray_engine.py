@@ -3,7 +3,8 @@
 ``--ray auto`` starts a Ray instance on this machine for the run (``ray.init(address="local")``,
 whatever ``RAY_ADDRESS`` says) and stops it at the end; ``--ray ADDRESS`` joins a running cluster
 (``HOST:PORT`` of its head, or ``ray://HOST:PORT`` for Ray Client) and leaves it running. Each task
-asks for one CPU and flies one flight with ``engine.fly_study_flight`` on the node it lands on:
+asks for one CPU and flies one flight on the node it lands on, in its Ray worker's own warm worker
+(``engine.fly_study_flight_in_process_worker``):
 the mission and gains texts travel in the task's arguments, the summary comes back, the log folder
 stays on that node. Every node needs this package installed (``pip install 'annpd[cluster]'``).
 A task whose worker is lost is retried by Ray (``TASK_RETRIES``); one that still fails comes back
@@ -20,7 +21,7 @@ import socket
 from collections import deque
 from typing import Any
 
-from annpd_cli.study.engine import Engine, EngineError, FlownFlight, StudyFlight, fly_study_flight
+from annpd_cli.study.engine import Engine, EngineError, FlownFlight, StudyFlight, fly_study_flight_in_process_worker
 
 CLUSTER_EXTRA = "pip install 'annpd[cluster]'"
 TASK_RETRIES = 2  # a lost worker or node: the flight is flown again from the start elsewhere
@@ -102,7 +103,7 @@ class RayEngine(Engine):
             f"Ray {'started here' if self._started_here else f'at {address}'}: {nodes} node(s), {cluster_cpus} CPU(s), "
             f"{self.slots} flight(s) at once"
         )
-        self._remote = ray.remote(num_cpus=1, max_retries=TASK_RETRIES)(fly_study_flight)
+        self._remote = ray.remote(num_cpus=1, max_retries=TASK_RETRIES)(fly_study_flight_in_process_worker)
         self._queue: deque[StudyFlight] = deque()
         self._running: dict[Any, StudyFlight] = {}
 
