@@ -43,7 +43,9 @@ def test_a_study_on_local_ray_matches_the_process_pool(tmp_path):
     for key, row in ray_rows.items():
         # Lockstep flights are deterministic: the same flight on either engine, bit for bit.
         assert row["tracking.mean_error_m"] == pool_rows[key]["tracking.mean_error_m"]
-        assert row["digest"] == pool_rows[key]["digest"] and row["host"] == pool_rows[key]["host"]
+        assert row["digest"] == pool_rows[key]["digest"]
+        host, slash, node = row["host"].partition("/")  # a Ray flight's host names its node too
+        assert host == pool_rows[key]["host"] and slash and len(node) == 12
         # The worker could write to the study's folder, so the log folder is there.
         assert Path(row["log_dir"]).is_relative_to(tmp_path / "ray" / "runs")
         assert (Path(row["log_dir"]) / "flight.csv").is_file()

@@ -8,9 +8,9 @@ with its own built-in vehicle, ports and log folder. By default in a warm worker
 flights; one per slot); with ``ANNPD_STUDY_WORKERS=cold`` as a fresh child process pair per flight
 (``annpd_cli.flight.job``), as ``annpd compare`` flies one, the same results bit for bit at about
 a third of the speed. The engine only decides where. Each flight's summary comes back to
-the caller (``FlownFlight``); its log folder stays where it was flown, under the study's output
-folder when the worker can write there, else under the worker's temporary folder, and the
-result names the host and the path.
+the caller (``FlownFlight``); its log folder is made under the study's output folder when the
+worker can write there, else under the worker's temporary folder (a Ray node then sends it to the
+caller, ``ray_engine``), and the result names the host and the path.
 """
 
 from __future__ import annotations
@@ -84,13 +84,16 @@ class StudyFlight:
 class FlownFlight:
     """What came back from a flight: its ``summary`` (None when it printed none: it never flew,
     was cancelled or its worker was lost), ``error`` (the child's last stderr line when it exited
-    non-zero, or why the worker failed), the ``host`` that flew it and its ``log_dir`` there."""
+    non-zero, or why the worker failed), the ``host`` that flew it (with a Ray cluster's node id:
+    ``HOST/NODE``) and its ``log_dir`` there; ``log_archive``: the log folder itself, packed
+    (``ray_engine.pack_log_dir``), on its way from a node that could not write the output folder."""
 
     flight: StudyFlight
     summary: dict[str, Any] | None
     error: str | None
     host: str
     log_dir: str | None
+    log_archive: bytes | None = None
 
 
 def fly_study_flight(
