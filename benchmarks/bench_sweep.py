@@ -117,10 +117,9 @@ def report(runs: list[Run], engines: list[str]) -> None:
         for jobs in (1, 2):
             mine = [run for run in runs if run.engine == engine and run.jobs == jobs]
             if mine:
-                print(
-                    f"{engine:>5} {jobs} job(s), {len(mine)} run(s): flights/s {_spread([r.flights_per_s for r in mine])}, "
-                    f"overhead % {_spread([100 * r.overhead for r in mine])}"
-                )
+                rates = _spread([r.flights_per_s for r in mine])
+                overheads = _spread([100 * r.overhead for r in mine])
+                print(f"{engine:>5} {jobs} job(s), {len(mine)} run(s): flights/s {rates}, overhead % {overheads}")
         one = [r.flights_per_s for r in runs if r.engine == engine and r.jobs == 1]
         two = [r.flights_per_s for r in runs if r.engine == engine and r.jobs == 2]
         if one and two:

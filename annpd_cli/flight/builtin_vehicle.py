@@ -42,6 +42,7 @@ OFFBOARD_LOCAL_BASE = 14580
 GCS_LOCAL_BASE = 18570
 MAX_INSTANCE = 9
 
+SERVED_EXIT_S = 5.0  # from end of input to SIGKILL for a served vehicle let go (idle, it exits at once)
 SIM_COMMAND = [sys.executable, "-m", "sim"]  # the built-in vehicle's program; its arguments follow
 
 _LISTENING = re.compile(
@@ -141,11 +142,19 @@ class PreloadedVehicle:
         return self.process
 
     def discard(self) -> None:
-        """Unused: end of input makes it exit 0 as soon as it has loaded (nobody waits for that)."""
+        """Unused: end of input makes it exit 0 as soon as it has loaded (nobody waits for that). A
+        served one is waited for (killed after ``SERVED_EXIT_S``): it may have flown, and a warm
+        worker leaves no vehicle behind."""
         if self.process.stdin is not None and not self.process.stdin.closed:
             with suppress(OSError):
                 self.process.stdin.close()
         self._close_stderr()
+        if self.serve:
+            try:
+                self.process.wait(SERVED_EXIT_S)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
 
     def _close_stderr(self) -> None:
         if self._stderr is not None:
