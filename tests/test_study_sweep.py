@@ -8,11 +8,10 @@ import hashlib
 import json
 import signal
 import statistics
-import subprocess
 from pathlib import Path
 
 import pytest
-from support_cli import REPO, annpd, annpd_background, child_processes, wait_for
+from support_cli import REPO, annpd, annpd_background, wait_for
 from support_files import read_csv_rows
 
 HOVER = REPO / "missions" / "hover.toml"
@@ -94,22 +93,27 @@ def test_a_two_key_sweep_writes_its_table_summary_and_figures_and_resumes(tmp_pa
 
 
 class _Flights:
-    """The ``annpd fly`` children of a running sweep, in the order they appeared, as last polled."""
+    """The flights of a running sweep by their log folders (whichever process flies them), in the
+    order they appeared, as last polled; those without a summary.json yet are running."""
 
-    def __init__(self, sweep: subprocess.Popen) -> None:
-        self.sweep = sweep
-        self.seen: list[int] = []
-        self.running: list[int] = []
+    def __init__(self, out: Path) -> None:
+        self.out = out
+        self.earlier = set(self._logs())  # the log folders of earlier runs
+        self.seen: list[Path] = []
+        self.running: list[Path] = []
+
+    def _logs(self) -> list[Path]:
+        return sorted(path.parent for path in self.out.glob("runs/*/*/*/flight.csv"))
 
     def poll(self) -> _Flights:
-        self.running = [pid for pid, command in child_processes(self.sweep.pid).items() if "fly" in command]
-        self.seen += [pid for pid in self.running if pid not in self.seen]
+        self.seen += [log for log in self._logs() if log not in self.earlier and log not in self.seen]
+        self.running = [log for log in self.seen if not (log / "summary.json").is_file()]
         return self
 
 
 # Instants for Ctrl-C, each seen as it happens, one per run of the sweep: the second flight
 # starting, which the sweep does as it writes the row of the first; the first flight ended (its
-# process gone), not necessarily in the table yet; the first flight starting.
+# summary written), not necessarily in the table yet; the first flight starting.
 INSTANTS = {
     "a row being written": lambda flights: len(flights.poll().seen) >= 2,
     "between flights": lambda flights: bool(flights.poll().seen) and flights.seen[0] not in flights.running,
@@ -120,7 +124,7 @@ INSTANTS = {
 def _sweep_interrupted(study: Path, out: Path, instant: str) -> str:
     """``annpd sweep --jobs 1`` sent SIGINT at ``instant``; returns its stderr once it exited 130."""
     sweep = annpd_background("sweep", study, "--out", out, "--jobs", "1", "--json")
-    flights = _Flights(sweep)
+    flights = _Flights(out)
     wait_for(lambda: sweep.poll() is not None or INSTANTS[instant](flights), 240, instant)
     assert sweep.poll() is None, sweep.communicate()
     sweep.send_signal(signal.SIGINT)

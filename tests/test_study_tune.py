@@ -192,8 +192,11 @@ def test_ctrl_c_keeps_the_complete_trials_and_a_rerun_goes_on(tmp_path):
     tune = annpd_background(*args, "--trials", "3", "--out", out)
 
     def trial_1_flight() -> int | None:
-        flights = child_processes(tune.pid).items()
-        return next((pid for pid, command in flights if any("trials/0001/" in arg for arg in command)), None)
+        """The process flying trial 1 (its warm worker, or its own ``annpd fly``), once it flies."""
+        if not any(out.glob("trials/0001/**/flight.csv")):
+            return None
+        flying = [pid for pid, command in child_processes(tune.pid).items() if "annpd_cli" in " ".join(command)]
+        return flying[0] if len(flying) == 1 else None
 
     wait_for(lambda: tune.poll() is not None or trial_1_flight() is not None, 240, "trial 1's flight")
     assert tune.poll() is None, tune.communicate()
