@@ -2,7 +2,8 @@
 
 A study's flight as its own ``annpd fly`` process (``job.run_flight_job``) pays two Python
 start-ups (annpd's and its vehicle's: numpy, pymavlink, rich, typer) for a lockstep loop that is
-often shorter. A :class:`FlightWorker` instead starts ``python -m annpd_cli.flight.worker`` once:
+often shorter. A :class:`FlightWorker` instead starts ``python -m annpd_cli.flight.worker_process``
+once:
 that process keeps its imports and its vehicle (``builtin_vehicle.keep_vehicles_warm``: the
 vehicle serves one command line after another, each from a fresh boot state) and flies each
 :class:`~annpd_cli.flight.job.FlightJob` in itself, as ``annpd fly`` would (``cli.run_command``):
@@ -17,23 +18,19 @@ with an error and the next one starts a new worker. ``annpd fly`` itself never u
 from __future__ import annotations
 
 import contextlib
-import gc
-import io
 import json
-import os
 import signal
 import subprocess
 import sys
 import tempfile
 import threading
 import time
-import traceback
 from typing import IO
 
 from annpd_cli.flight.job import CANCEL_GRACE_S, POLL_S, FlightJob, FlightResult, flight_result, newest_log_dir
 from annpd_cli.flight.processes import LineReader, stop_process
 
-WORKER_COMMAND = [sys.executable, "-m", "annpd_cli.flight.worker"]
+WORKER_COMMAND = [sys.executable, "-m", "annpd_cli.flight.worker_process"]  # its other side
 
 
 class FlightWorker:
@@ -112,38 +109,3 @@ class FlightWorker:
         if self._stderr is not None:
             self._stderr.close()
             self._stderr = None
-
-
-def fly_here(args: list[str]) -> dict[str, object]:
-    """Run one ``annpd`` command line in this process; its exit status and what it printed."""
-    from annpd_cli.cli import run_command
-
-    stdout, stderr = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-        try:
-            status = run_command(args)
-        except Exception:  # noqa: BLE001 (a bug in annpd: its traceback is the flight's error)
-            traceback.print_exc()
-            status = 1
-    return {"returncode": status, "stdout": stdout.getvalue(), "stderr": stderr.getvalue()}
-
-
-def main() -> None:
-    """The worker: warm imports and vehicle, then one flight per line of stdin until its end."""
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    from annpd_cli.flight.builtin_vehicle import keep_vehicles_warm
-
-    keep_vehicles_warm()
-    import annpd_cli.cli
-    import annpd_cli.flight.session  # noqa: F401
-
-    answers = sys.stdout
-    gc.freeze()  # the imports live as long as the worker: out of the cyclic collector's way
-    for line in sys.stdin:
-        answer = fly_here(json.loads(line))
-        answers.write(json.dumps(answer) + "\n")
-        answers.flush()
-
-
-if __name__ == "__main__":
-    main()
