@@ -9,7 +9,10 @@ a shared machine they tell load from a slow engine.
 
 The loop's own time is what each flight's vehicle measured, from its first sample to its last (the
 ``after W s wall`` of its ``vehicle.log``'s last line); the overhead is the rest of the wall time
-per flight: ``slots × wall / flights - mean loop``, as a share of the wall time per flight. Both
+per flight: ``slots × wall / flights - mean loop``, as a share of the wall time per flight. Part
+of it is the study's own fixed cost, paid once however many flights it has (the command's start-up,
+the figures at the end): timed as a rerun of the same study, which finds every flight done, it is
+also taken off the wall time for the "steady" overhead, what a flight costs in a long study. Both
 engines are measured alternately (``--rounds``), because two processes in lockstep run at very
 different speeds from one minute to the next on a shared machine: compare only numbers of one run.
 
@@ -52,6 +55,7 @@ class Run:
     wall_s: float
     cpu_s: float
     loop_s: list[float]
+    fixed_s: float
 
     @property
     def flights_per_s(self) -> float:
@@ -60,14 +64,23 @@ class Run:
     @property
     def overhead(self) -> float:
         """Share of the wall time per flight (per slot) beyond the flight's own loop."""
-        per_flight_s = self.jobs * self.wall_s / self.flights
+        return self._overhead(self.wall_s)
+
+    @property
+    def steady_overhead(self) -> float:
+        """The same without the study's fixed cost (``fixed_s``)."""
+        return self._overhead(self.wall_s - self.fixed_s)
+
+    def _overhead(self, wall_s: float) -> float:
+        per_flight_s = self.jobs * wall_s / self.flights
         return (per_flight_s - statistics.mean(self.loop_s)) / per_flight_s
 
     def line(self) -> str:
         return (
             f"{self.engine:>5} {self.jobs} job(s): {self.wall_s:6.1f} s wall, {self.flights_per_s:5.2f} flights/s, "
             f"{self.cpu_s:6.1f} CPU s, loop {statistics.mean(self.loop_s):.3f} s/flight "
-            f"(min {min(self.loop_s):.3f}, max {max(self.loop_s):.3f}), overhead {100 * self.overhead:5.1f} %"
+            f"(min {min(self.loop_s):.3f}, max {max(self.loop_s):.3f}), overhead {100 * self.overhead:5.1f} %, "
+            f"fixed {self.fixed_s:.1f} s, steady overhead {100 * self.steady_overhead:5.1f} %"
         )
 
 
@@ -86,17 +99,24 @@ def time_sweep(engine: str, flights: int, jobs: int, ray: bool, netns: list[str]
         pin = [taskset, "-c", ",".join(str(cpu) for cpu in range(jobs))] if taskset else []
         env = dict(os.environ, ANNPD_STUDY_WORKERS=engine)
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        start = time.perf_counter()
-        done = subprocess.run([*netns, *pin, *command], capture_output=True, text=True, cwd=REPO, env=env)
-        elapsed = time.perf_counter() - start
+        elapsed = _timed([*netns, *pin, *command], env)
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        if done.returncode != 0:
-            raise SystemExit(f"sweep failed: {done.stderr.strip().splitlines()[-3:]}")
         cpu_s = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        fixed_s = _timed([*netns, *pin, *command], env)  # every flight done: start-up, table, figures
         loops = [_loop_s(log) for log in out.rglob("vehicle.log")]
         if len(loops) != flights:
             raise SystemExit(f"expected {flights} vehicle logs, found {len(loops)}")
-        return Run(engine + (" ray" if ray else ""), jobs, flights, elapsed, cpu_s, loops)
+        return Run(engine + (" ray" if ray else ""), jobs, flights, elapsed, cpu_s, loops, fixed_s)
+
+
+def _timed(command: list[str], env: dict[str, str]) -> float:
+    """Wall seconds of ``command`` (run from the repository root), which must succeed."""
+    start = time.perf_counter()
+    done = subprocess.run(command, capture_output=True, text=True, cwd=REPO, env=env)
+    elapsed = time.perf_counter() - start
+    if done.returncode != 0:
+        raise SystemExit(f"sweep failed: {done.stderr.strip().splitlines()[-3:]}")
+    return elapsed
 
 
 def _loop_s(vehicle_log: Path) -> float:
@@ -119,7 +139,11 @@ def report(runs: list[Run], engines: list[str]) -> None:
             if mine:
                 rates = _spread([r.flights_per_s for r in mine])
                 overheads = _spread([100 * r.overhead for r in mine])
-                print(f"{engine:>5} {jobs} job(s), {len(mine)} run(s): flights/s {rates}, overhead % {overheads}")
+                steady = _spread([100 * r.steady_overhead for r in mine])
+                print(
+                    f"{engine:>5} {jobs} job(s), {len(mine)} run(s): flights/s {rates}, overhead % {overheads}, "
+                    f"steady {steady}"
+                )
         one = [r.flights_per_s for r in runs if r.engine == engine and r.jobs == 1]
         two = [r.flights_per_s for r in runs if r.engine == engine and r.jobs == 2]
         if one and two:
