@@ -216,15 +216,18 @@ def main() -> None:
                                                     indent=1, default=str))  # fmt: skip
     options = f"failure {args.failure}, ESC telemetry {'off' if args.no_esc else 'on'}, FD_ACT_EN {int(args.fd)}"
     print(f"{len(outcomes)} flights in {time.monotonic() - started:.0f} s ({options}); results in {folder}")
-    fault_free = [o for o in outcomes if o["kind"] == "fault-free"]
+    # A flight that ended in an error has no summary: it counts in neither table (no detection in
+    # it is no evidence), and is listed, to be flown again.
+    broken = [o for o in outcomes if o["error"] and not o["completed"]]
+    flown = [o for o in outcomes if o not in broken]
+    fault_free = [o for o in flown if o["kind"] == "fault-free"]
     if fault_free:
         print("\nFault-free flights:\n" + fault_free_table(fault_free))
-    failures = [o for o in outcomes if o["kind"] == "failure"]
+    failures = [o for o in flown if o["kind"] == "failure"]
     if failures:
         print(f"\nFailure flights (response {args.response}):\n" + failure_table(failures))
-    broken = [o for o in outcomes if o["error"] and not o["completed"]]
     for o in broken:
-        print(f"not completed: {o}")
+        print(f"not flown to the end, left out of the tables: {o}")
 
 
 if __name__ == "__main__":
