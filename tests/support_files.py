@@ -25,6 +25,38 @@ type = "land"
 """
 
 
+#: The paper's phases shrunk to a short flight for lockstep tests: take off to 3 m, hover 1 s, a 25 m
+#: dash at 10 m/s, a 3 m x 3 m mapping of 2 lanes at 2 m/s, hover 3 s; a mission adds its land phase.
+SHORT_SCENARIO_PHASES = """\
+[[phase]]
+type = "takeoff"
+altitude_m = 3.0
+speed_mps = 1.5
+
+[[phase]]
+type = "hover"
+duration_s = 1.0
+
+[[phase]]
+type = "dash"
+to = [25.0, 0.0, 3.0]
+speed_mps = 10.0
+
+[[phase]]
+type = "mapping"
+origin = [25.0, 0.0, 3.0]
+length_m = 3.0
+width_m = 3.0
+lanes = 2
+heading_deg = 270.0
+speed_mps = 2.0
+
+[[phase]]
+type = "hover"
+duration_s = 3.0
+"""
+
+
 def write_mission(directory: Path, text: str, name: str = "mission.toml", files: dict[str, str] | None = None) -> Path:
     """Write ``text`` to ``directory``/``name``, and each of ``files`` ({file name: text}, e.g. a
     trajectory CSV the mission names) beside it; returns the mission's path."""

@@ -16,12 +16,13 @@ from pathlib import Path
 
 import pytest
 from support_cli import annpd
-from support_files import write_mission
+from support_files import SHORT_SCENARIO_PHASES, write_mission
 
 # Take off, dash 25 m at 10 m/s, a two-lane mapping pattern, rotor 2 (the lower rotor of the front
 # right arm) lost 1 s into it, hold, land at the pattern's end: 17.6 s of mission, about 0.5 s of
 # wall time per flight.
-MISSION = """\
+MISSION = (
+    """\
 name = "digest"
 
 [settings]
@@ -35,32 +36,9 @@ wind = { speed_mps = 3.0, from_deg = 240.0, turbulence = "light" }
 radius_m = 60.0
 max_altitude_m = 10.0
 
-[[phase]]
-type = "takeoff"
-altitude_m = 3.0
-speed_mps = 1.5
-
-[[phase]]
-type = "hover"
-duration_s = 1.0
-
-[[phase]]
-type = "dash"
-to = [25.0, 0.0, 3.0]
-speed_mps = 10.0
-
-[[phase]]
-type = "mapping"
-origin = [25.0, 0.0, 3.0]
-length_m = 3.0
-width_m = 3.0
-lanes = 2
-heading_deg = 270.0
-speed_mps = 2.0
-
-[[phase]]
-type = "hover"
-duration_s = 3.0
+"""
+    + SHORT_SCENARIO_PHASES
+    + """
 
 [[phase]]
 type = "land"
@@ -72,6 +50,7 @@ motor = 2
 phase = 4
 after_s = 1.0
 """
+)
 
 #: controller -> (SHA-256 of flight.csv, SHA-256 of summary.json without its log folder).
 DIGESTS = {

@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 from support_cli import annpd, annpd_background
+from support_files import SHORT_SCENARIO_PHASES
 from support_vehicle import GcsWatcher, start_vehicle
 
 from annpd_cli.flightlog import read_flight_csv, read_meta
@@ -31,29 +32,7 @@ wind = {{ speed_mps = 3.0, from_deg = 240.0, turbulence = "light" }}
 radius_m = 60.0
 max_altitude_m = 10.0
 {failure}
-[[phase]]
-type = "takeoff"
-altitude_m = 3.0
-speed_mps = 1.5
-[[phase]]
-type = "hover"
-duration_s = 1.0
-[[phase]]
-type = "dash"
-to = [25.0, 0.0, 3.0]
-speed_mps = 10.0
-[[phase]]
-type = "mapping"
-origin = [25.0, 0.0, 3.0]
-length_m = 3.0
-width_m = 3.0
-lanes = 2
-heading_deg = 270.0
-speed_mps = 2.0
-[[phase]]
-type = "hover"
-duration_s = 3.0
-[[phase]]
+{phases}[[phase]]
 type = "land"
 at = [20.0, 6.0]
 {events}
@@ -74,7 +53,7 @@ def _fly(
     """Fly MISSION with ``failure`` ([failure] table), ``events`` and more ``vehicle`` lines; the
     summary, fly's stderr and the log folder, once it exited ``returncode``."""
     mission = tmp_path / f"{name}.toml"
-    text = MISSION.format(name=name, failure=failure, events=events)
+    text = MISSION.format(name=name, failure=failure, events=events, phases=SHORT_SCENARIO_PHASES)
     mission.write_text(text.replace("[vehicle]\n", "[vehicle]\n" + vehicle))
     done = annpd("fly", mission, "--controller", controller, "--speed", "max", "--log-dir", tmp_path / name)
     assert done.returncode == returncode, done.stderr[-3000:]
