@@ -134,7 +134,9 @@ FlyConnect = Annotated[
 FlyController = Annotated[
     str,
     typer.Option(
-        "--controller", help="annpd (ANN-PD), pid (PID_pos) or fcu (PID_FCU: the autopilot's position controller)."
+        "--controller",
+        help="annpd (ANN-PD), pid (PID_pos), fcu (PID_FCU: the autopilot's position controller), an installed "
+        "controller's name (annpd controllers), MODULE:CLASS or FILE.py:CLASS (docs/writing-a-controller.md).",
     ),
 ]
 FlySpeed = Annotated[
@@ -366,7 +368,10 @@ def mission_show_command(mission_file: MissionFile) -> Work:
 def compare_command(
     mission_file: MissionFile,
     controllers: Annotated[
-        str, typer.Option("--controllers", help="Comma-separated: annpd, pid, fcu.")
+        str,
+        typer.Option(
+            "--controllers", help="Comma-separated: annpd, pid, fcu, installed names, MODULE:CLASS or FILE.py:CLASS."
+        ),
     ] = "annpd,pid,fcu",
     seeds: Annotated[str, typer.Option("--seeds", help="Seeds: 1-10, 3, or 1,4,7-9.")] = "1-10",
     jobs: Annotated[
@@ -508,12 +513,21 @@ def sweep_command(
 
 @app.command("tune")
 def tune_command(
-    controller: Annotated[str, typer.Argument(help="annpd, pid or fcu: whose gains to tune.")],
+    controller: Annotated[
+        str,
+        typer.Argument(help="Whose gains to tune: annpd, pid, fcu, an installed name, MODULE:CLASS or FILE.py:CLASS."),
+    ],
     mission_file: Annotated[Path, typer.Argument(help="Mission TOML file the score is flown on.")],
-    params: Annotated[Path, typer.Option("--params", help="Space file: the gains and their ranges (missions/tune/).")],
     trials: Annotated[int, typer.Option("--trials", help="Complete trials wanted (a rerun resumes towards it).")],
     seeds: Annotated[str, typer.Option("--seeds", help="Training seeds: 1-10, 3, or 1,4,7-9.")],
     holdout: Annotated[str, typer.Option("--holdout", help="Held-out seeds the best gains are flown on, e.g. 11-20.")],
+    params: Annotated[
+        Path | None,
+        typer.Option(
+            "--params",
+            help="Space file: the gains and their ranges (default: the controller's own, annpd controllers --space).",
+        ),
+    ] = None,
     ray: Ray = None,
     out: Annotated[Path | None, _out("logs/tune/<controller>-<mission>")] = None,
     jobs: Annotated[
@@ -544,10 +558,11 @@ def tune_command(
         with make_engine(jobs, ray, setup.out_dir) as engine:
             study = open_study(setup)
             flights = trials * len(setup.seeds) + len(setup.holdout)
-            progress, on_flight = _flights_progress(engine, flights, f"tune {controller} on {setup.mission.name}")
+            name = setup.controller.name
+            progress, on_flight = _flights_progress(engine, flights, f"tune {name} on {setup.mission.name}")
             with progress:
                 result = run_tune(setup, study, engine, on_flight)
-        line = f"best gains: {result['best_gains']} (annpd fly --gains, annpd compare --gains {controller}=...)"
+        line = f"best gains: {result['best_gains']} (annpd fly --gains, annpd compare --gains {name}=...)"
         _print_result(tune_table(result), line, result, json_out)
 
     return work
@@ -578,6 +593,37 @@ def report_command(
         _stdout_console().print(table)
         if json_out:
             print(json.dumps(summaries if len(summaries) > 1 else summaries[0]))
+
+    return work
+
+
+@app.command("controllers")
+def controllers_command(
+    space: Annotated[
+        str | None,
+        typer.Option("--space", help="Print this controller's default tuning space as a space file instead."),
+    ] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the controllers as JSON last on stdout.")] = False,
+) -> Work:
+    """List the controllers annpd can fly (built-in, installed, loaded) and where each came from;
+    exit 1 if an installed one cannot be loaded or two claim one name."""
+
+    def work() -> None:
+        from .commands.controllers import listing, space_file
+
+        if space is not None:
+            print(space_file(space), end="")
+            return
+        table, rows, problems = listing()
+        _stdout_console().print(table)
+        if json_out:
+            print(json.dumps(rows))
+        for text in problems[:-1]:
+            err_console.print(f"annpd: {text}", markup=False)
+        if problems:
+            from .commands.errors import CommandFailed
+
+            raise CommandFailed(problems[-1])
 
     return work
 
@@ -630,6 +676,7 @@ def exit_statuses() -> dict[type[BaseException], int]:
     from .flight.errors import FlightAborted, FlightInterrupted, VehicleMismatch
     from .link import HeartbeatLost, LinkError, LinkTimeout, LinkUrlError, SigningKeyError, TransportError
     from .mission.errors import FileFieldError
+    from .plugin.declaration import ControllerError
     from .study.engine import EngineError
     from .study.ray_engine import ClusterUnreachable, RayAddressError
     from .study.results import ResultsError
@@ -638,7 +685,7 @@ def exit_statuses() -> dict[type[BaseException], int]:
     failed = (CommandFailed, FlightAborted, FailureRefused, LinkError, VehicleStartError, EngineError, TuneError)
     bad_input = (
         *(BadInput, typer.TyperException, FileFieldError, SigningKeyError, LinkUrlError, VehicleMismatch),
-        *(MotorNotOnVehicle, CompareError, ResultsError, RayAddressError, TuneFolderError),
+        *(MotorNotOnVehicle, CompareError, ResultsError, RayAddressError, TuneFolderError, ControllerError),
     )
     link = (LinkDown, HeartbeatLost, LinkTimeout, TransportError, ClusterUnreachable)
     interrupted = (FlightInterrupted, KeyboardInterrupt, EOFError, typer.Abort)

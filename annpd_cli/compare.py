@@ -2,7 +2,8 @@
 
 Each run is a separate ``annpd fly --speed max --json`` process with its own built-in vehicle and
 ports (``annpd_cli.flight.job``). The result holds mean ± standard deviation over seeds of each
-metric, the paper's Table 1 beside ours, and the ratios of ANN-PD's mean error to each baseline's.
+metric, the published results the controllers declare beside ours (the paper's Table 1 for the
+built-in three) and the ratios of mean errors each declares (ANN-PD's to each baseline's).
 """
 
 from __future__ import annotations
@@ -15,17 +16,10 @@ from typing import Any
 
 from rich.table import Table
 
-from .control.names import CONTROLLER_IDS, controller_label
 from .flight.job import FlightJob, FlightResult, run_flight_jobs
-
-# Table 1 of the paper (real flights, one run each): MAE (m), max speed (m/s), max acceleration (m/s²).
-PAPER_TABLE1 = {
-    "fcu": {"mean_error_m": 5.564, "max_speed_mps": 18.812, "max_accel_mps2": 5.508},
-    "pid": {"mean_error_m": 6.653, "max_speed_mps": 19.862, "max_accel_mps2": 9.125},
-    "annpd": {"mean_error_m": 4.288, "max_speed_mps": 19.489, "max_accel_mps2": 7.759},
-}
-# ANN-PD's mean error over each baseline's, as compare.json names them: (key, numerator, denominator).
-RATIOS = (("annpd_over_fcu", "annpd", "fcu"), ("annpd_over_pid", "annpd", "pid"))
+from .plugin.builtin import BUILTINS
+from .plugin.declaration import ControllerInfo
+from .plugin.registry import controller_label, declared_ratios
 
 
 def _get(summary: dict[str, Any], *path: str) -> float | None:
@@ -81,8 +75,9 @@ def parse_seeds(text: str, option: str | None = "--seeds") -> list[int]:
     return list(dict.fromkeys(seeds))
 
 
-def parse_gains_options(values: Sequence[str], controllers: Sequence[str]) -> dict[str, Path]:
-    """The gains file of each controller from ``--gains`` values, each file read and checked once.
+def parse_gains_options(values: Sequence[str], controllers: Sequence[ControllerInfo]) -> dict[str, Path]:
+    """The gains file of each controller (by name) from ``--gains`` values, each file read and
+    checked once.
 
     A value is ``CONTROLLER=FILE`` (that controller's gains file) or a bare ``FILE``, for the
     controller the file names (``control.gains_file``).
@@ -91,19 +86,22 @@ def parse_gains_options(values: Sequence[str], controllers: Sequence[str]) -> di
         CompareError: a controller not among ``controllers``, or two files for one controller.
         GainsError: a bad gains file, or one of another controller than ``CONTROLLER=``.
     """
-    from .control import controller_of, load_gains, load_gains_file
+    from .control import load_gains, load_gains_file
 
+    flown = {info.name: info for info in controllers}
     chosen: dict[str, Path] = {}
     for value in values:
         name, equals, rest = value.partition("=")
-        if equals and name in CONTROLLER_IDS:
+        if equals and name in flown:
             path = Path(rest)
-            load_gains(path, name)
+            load_gains(path, flown[name])
             controller = name
         else:
             path = Path(value)
-            controller = controller_of(load_gains_file(path))
-        if controller not in controllers:
+            from .plugin.registry import known_controllers
+
+            controller = load_gains_file(path, known_controllers())[0].name
+        if controller not in flown:
             raise CompareError(f"--gains {value}: {controller} is not among the controllers flown")
         if controller in chosen:
             raise CompareError(f"--gains {value}: {controller} already has {chosen[controller]}")
@@ -114,7 +112,7 @@ def parse_gains_options(values: Sequence[str], controllers: Sequence[str]) -> di
 def run_compare(
     mission_path: Path,
     mission_name: str,
-    controllers: list[str],
+    controllers: list[ControllerInfo],
     seeds: list[int],
     jobs: int,
     speed: str,
@@ -127,11 +125,11 @@ def run_compare(
     Args:
         mission_path: the mission file.
         mission_name: its name (for the result).
-        controllers: subset of ``annpd``, ``pid``, ``fcu``.
+        controllers: the controllers flown (``plugin.registry.find_controller``).
         seeds: vehicle seeds (wind, turbulence, sensor noise).
         jobs: parallel flights.
         speed: the built-in vehicle's ``--speed`` ("max" = lockstep).
-        out_dir: output folder (created); each flight logs into ``runs/<controller>-s<seed>/``.
+        out_dir: output folder (created); each flight logs into ``runs/<controller name>-s<seed>/``.
         on_done: called after each flight (the progress bar).
         gains_paths: each controller's gains file (``parse_gains_options``); a controller without
             one flies its defaults.
@@ -144,14 +142,15 @@ def run_compare(
     flight_jobs = [
         FlightJob(
             mission_path,
-            controller,
+            info.name,
             seed,
-            out_dir / "runs" / f"{controller}-s{seed}",
+            out_dir / "runs" / f"{info.name}-s{seed}",
             speed,
-            gains_paths.get(controller),
+            gains_paths.get(info.name),
+            controller_ref=info.ref,
         )
         for seed in seeds
-        for controller in controllers
+        for info in controllers
     ]
     results = run_flight_jobs(flight_jobs, jobs, on_done)
     result = {
@@ -165,22 +164,30 @@ def run_compare(
     return write_compare(result, results, out_dir)
 
 
-def aggregate(results: list[FlightResult], controllers: list[str]) -> dict[str, Any]:
+def aggregate(results: list[FlightResult], controllers: list[ControllerInfo]) -> dict[str, Any]:
     """The statistics of compare.json from the flights' results.
 
     Returns ``controllers`` (per controller: mean ± std over the flights with a summary of each
-    metric of ``METRICS``, and the counts ``completed``, ``crashed``, ``runs``), ``ratios`` (ANN-PD's
-    mean error over each baseline's, None without both), the paper's Table 1 and ratios, ``runs``
-    (the summary.json of every flight that wrote one) and ``failed_runs`` (each flight that exited
-    non-zero, with its error line).
+    metric of ``METRICS``, and the counts ``completed``, ``crashed``, ``runs``), ``labels`` (each
+    one's label), ``ratios`` (the mean-error ratios the controllers declare, ``compared_with``,
+    None without both), ``paper`` and ``paper_ratios`` (the published results they declare,
+    ``paper_results``: the paper's Table 1 for the built-in three), ``runs`` (the summary.json of
+    every flight that wrote one) and ``failed_runs`` (each flight that exited non-zero, with its
+    error line). The built-in controllers' declarations count whether flown or not.
     """
-    per_controller = {controller: _controller_stats(results, controller) for controller in controllers}
+    per_controller = {info.name: _controller_stats(results, info.name) for info in controllers}
+    known = {**BUILTINS, **{info.name: info for info in controllers}}
+    ratios = declared_ratios(info.name for info in controllers)
+    paper = {name: dict(info.paper_results) for name, info in known.items() if info.paper_results}
     return {
         "controllers": per_controller,
-        "ratios": {key: _error_ratio(per_controller, top, bottom) for key, top, bottom in RATIOS},
-        "paper": PAPER_TABLE1,
+        "labels": {info.name: info.label for info in controllers},
+        "ratios": {key: _error_ratio(per_controller, top, bottom) for key, top, bottom in ratios},
+        "paper": paper,
         "paper_ratios": {
-            key: PAPER_TABLE1[top]["mean_error_m"] / PAPER_TABLE1[bottom]["mean_error_m"] for key, top, bottom in RATIOS
+            key: paper[top]["mean_error_m"] / paper[bottom]["mean_error_m"]
+            for key, top, bottom in ratios
+            if "mean_error_m" in paper.get(top, {}) and "mean_error_m" in paper.get(bottom, {})
         },
         "runs": [
             str(r.log_dir / "summary.json")
@@ -250,10 +257,15 @@ def _cell(stats: dict[str, Any], runs: int, digits: int = 3) -> str:
 def compare_table(result: dict[str, Any]) -> Table:
     """Table 1 as a rich table: ours (mean ± std over seeds) beside the paper's, and the ratios."""
     controllers = list(result["controllers"])
+    labels: dict[str, str] = result.get("labels") or {}
+
+    def label_of(name: str) -> str:
+        return labels.get(name) or controller_label(name)
+
     table = Table(title=f"{result['mission']}: {len(result['seeds'])} seeds, mean ± std")
     table.add_column("metric")
     for controller in controllers:
-        table.add_column(controller_label(controller), justify="right")
+        table.add_column(label_of(controller), justify="right")
         table.add_column("paper", justify="right", style="dim")
     for key, label, unit, _ in METRICS:
         cells = []
@@ -271,13 +283,13 @@ def compare_table(result: dict[str, Any]) -> Table:
             "",
         ]
     table.add_row("completed", *completed)
-    ratios = result["ratios"]
     captions = []
-    for key, paper_key, label in (
-        ("annpd_over_fcu", "annpd_over_fcu", "ANN-PD / PID_FCU"),
-        ("annpd_over_pid", "annpd_over_pid", "ANN-PD / PID_pos"),
-    ):
-        if ratios.get(key) is not None:
-            captions.append(f"{label} mean error: {ratios[key]:.3f} (paper {result['paper_ratios'][paper_key]:.3f})")
+    for key, ratio in result["ratios"].items():
+        if ratio is None:
+            continue
+        top, _, bottom = key.partition("_over_")
+        paper = result["paper_ratios"].get(key)
+        published = f" (paper {paper:.3f})" if paper is not None else ""
+        captions.append(f"{label_of(top)} / {label_of(bottom)} mean error: {ratio:.3f}{published}")
     table.caption = "; ".join(captions)
     return table

@@ -11,6 +11,7 @@ from support_cli import annpd
 from annpd_cli.compare import CompareError, aggregate, parse_gains_options, parse_seeds
 from annpd_cli.control import GainsError
 from annpd_cli.flight.job import FlightJob, FlightResult, run_flight_job
+from annpd_cli.plugin.builtin import BUILTINS
 
 
 def _result(controller: str, seed: int, mean_error_m: float | None, completed: bool = True) -> FlightResult:
@@ -37,7 +38,7 @@ def test_aggregate_gives_mean_sample_std_counts_and_ratios():
         _result("fcu", 2, None),
         _result("annpd", 3, 2.0),
     ]
-    stats = aggregate(results, ["annpd", "fcu"])
+    stats = aggregate(results, [BUILTINS["annpd"], BUILTINS["fcu"]])
     annpd_entry, fcu_entry = stats["controllers"]["annpd"], stats["controllers"]["fcu"]
     # 1, 3, 2: mean 2, sample std sqrt(((1-2)² + (3-2)² + 0) / 2) = 1.
     assert annpd_entry["mean_error_m"] == {"mean": 2.0, "std": 1.0, "n": 3}
@@ -46,6 +47,8 @@ def test_aggregate_gives_mean_sample_std_counts_and_ratios():
     assert (fcu_entry["completed"], fcu_entry["runs"]) == (1, 2)
     assert annpd_entry["landing_error_m"] == {"mean": None, "std": None, "n": 0}
     assert stats["ratios"] == {"annpd_over_fcu": 1.0, "annpd_over_pid": None}
+    assert stats["labels"] == {"annpd": "ANN-PD", "fcu": "PID_FCU"}
+    assert set(stats["paper"]) == {"annpd", "pid", "fcu"}  # the paper's Table 1, as the built-ins declare it
     assert stats["paper_ratios"] == pytest.approx({"annpd_over_fcu": 0.7707, "annpd_over_pid": 0.6445}, abs=1e-4)
     assert stats["failed_runs"] == [
         {"controller": "annpd", "seed": 2, "error": "exit status 1"},
@@ -104,12 +107,12 @@ def test_gains_options_give_each_controller_its_own_file(tmp_path):
     pid_file.write_text('controller = "pid"\nintegrator = "none"\n')
     other_pid_file = tmp_path / "pid_clamped.toml"
     other_pid_file.write_text('controller = "pid"\nintegrator = "clamped"\n')
-    both = ["annpd", "pid", "fcu"]
+    both = list(BUILTINS.values())
     assert parse_gains_options([f"annpd={annpd_file}", str(pid_file)], both) == {"annpd": annpd_file, "pid": pid_file}
     with pytest.raises(CompareError, match="pid already has"):
         parse_gains_options([str(other_pid_file), f"pid={pid_file}"], both)
     with pytest.raises(CompareError, match="pid is not among the controllers flown"):
-        parse_gains_options([str(pid_file)], ["annpd"])
+        parse_gains_options([str(pid_file)], [BUILTINS["annpd"]])
     with pytest.raises(GainsError, match="the file holds pid gains, not annpd's"):
         parse_gains_options([f"annpd={pid_file}"], both)
 

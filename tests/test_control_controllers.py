@@ -10,9 +10,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from annpd_cli.control import (
-    CONTROLLER_IDS,
-    CONTROLLER_LABELS,
-    GAINS_BY_CONTROLLER,
     AnnPdController,
     AnnPdGains,
     FcuController,
@@ -37,11 +34,6 @@ def test_make_controller_builds_each_kind():
     for name in ("annpd", "pid", "fcu"):
         with pytest.raises(ValueError):
             make_controller(name, 1.5)
-
-
-def test_every_controller_id_has_a_label_and_gains():
-    assert CONTROLLER_IDS == ("annpd", "pid", "fcu")
-    assert tuple(CONTROLLER_LABELS) == CONTROLLER_IDS == tuple(GAINS_BY_CONTROLLER)
 
 
 def test_default_pd_parts_agree_and_signs_are_ned():

@@ -1,5 +1,5 @@
-"""Gains files: one per controller (controller = "annpd" | "pid" | "fcu"), path:line errors, and
-dump_gains reading back to equal gains."""
+"""Gains files: one per controller (controller = "annpd" | "pid" | "fcu" | a plug-in's), path:line
+errors, and dump_gains reading back to equal gains."""
 
 from __future__ import annotations
 
@@ -13,12 +13,23 @@ from annpd_cli.control import (
     FcuGains,
     GainsError,
     PidPosGains,
+    check_gains_class,
     dump_gains,
     gains_with,
     load_gains,
-    load_gains_file,
     tunable_fields,
 )
+from annpd_cli.plugin.builtin import BUILTINS
+from annpd_cli.plugin.registry import known_controllers
+
+ANNPD, PID, FCU = BUILTINS["annpd"], BUILTINS["pid"], BUILTINS["fcu"]
+
+
+def load_gains_file(path):
+    """The gains of the file, of whichever controller it names."""
+    from annpd_cli.control import load_gains_file as load
+
+    return load(path, known_controllers())[1]
 
 
 def _write(tmp_path, text: str, name: str = "gains.toml"):
@@ -41,7 +52,7 @@ def test_an_annpd_file_overrides_only_the_fields_named(tmp_path):
         "[attitude]\n"
         'mapping = "small_angle"\n',
     )
-    gains = load_gains(path, "annpd")
+    gains = load_gains(path, ANNPD)
     default = AnnPdGains()
     assert gains == dataclasses.replace(
         default,
@@ -60,45 +71,50 @@ def test_a_pid_file_and_an_fcu_file(tmp_path):
         tmp_path, 'controller = "pid"\nintegrator = "clamped"\nintegral_limit_mps2 = 2\n[z]\nki_per_s3 = 0.5\n'
     )
     default = PidPosGains()
-    assert load_gains(pid, "pid") == dataclasses.replace(
+    assert load_gains(pid, PID) == dataclasses.replace(
         default, integrator="clamped", integral_limit_mps2=2.0, z=dataclasses.replace(default.z, ki_per_s3=0.5)
     )
     fcu = _write(tmp_path, 'controller = "fcu"\nMPC_XY_P = 1.2\nMPC_Z_VEL_I_ACC = 1\n', "fcu.toml")
-    gains = load_gains(fcu, "fcu")
+    gains = load_gains(fcu, FCU)
     assert gains == FcuGains(MPC_XY_P=1.2, MPC_Z_VEL_I_ACC=1.0)
-    assert gains.px4_params() == {"MPC_XY_P": 1.2, "MPC_Z_VEL_I_ACC": 1.0}  # the rest: PX4's defaults
-    assert FcuGains().px4_params() == {}
+    assert FCU.px4_params(gains) == {"MPC_XY_P": 1.2, "MPC_Z_VEL_I_ACC": 1.0}  # the rest: PX4's defaults
+    assert FCU.px4_params(FcuGains()) == {} and PID.px4_params(PidPosGains()) == {}
 
 
 def test_a_file_of_one_controller_is_refused_for_another(tmp_path):
     path = _write(tmp_path, '# tuned\ncontroller = "pid"\n[xy]\nki_per_s3 = 0.5\n')
     with pytest.raises(GainsError) as caught:
-        load_gains(path, "annpd")
+        load_gains(path, ANNPD)
     assert str(caught.value) == f"{path}:2: controller: the file holds pid gains, not annpd's"
 
 
 def test_tuning_one_controller_leaves_the_others_at_their_defaults(tmp_path):
     """The gains are separate values: ANN-PD's kp set, PID_pos's stays the authors'."""
-    tuned = gains_with("annpd", {"xy.kp_per_s2": 3.0, "ann_xy.weight_max_mps2": 1.5}, "space.toml")
+    tuned = gains_with(ANNPD, {"xy.kp_per_s2": 3.0, "ann_xy.weight_max_mps2": 1.5}, "space.toml")
     assert isinstance(tuned, AnnPdGains) and tuned.xy.kp_per_s2 == 3.0 and tuned.ann_xy.weight_max_mps2 == 1.5
-    path = _write(tmp_path, dump_gains(tuned))
-    assert load_gains(path, "annpd") == tuned
+    path = _write(tmp_path, dump_gains(tuned, "annpd"))
+    assert load_gains(path, ANNPD) == tuned
     assert PidPosGains().xy.kp_per_s2 == pytest.approx(6.2431, abs=1e-4)
 
 
-@pytest.mark.parametrize("gains", [AnnPdGains(), PidPosGains(integrator="none"), FcuGains(MPC_XY_P=0.5)])
-def test_dump_gains_reads_back_to_equal_gains(tmp_path, gains):
-    path = _write(tmp_path, dump_gains(gains, comment="two\nlines"))
+@pytest.mark.parametrize(
+    ("name", "gains"),
+    [("annpd", AnnPdGains()), ("pid", PidPosGains(integrator="none")), ("fcu", FcuGains(MPC_XY_P=0.5))],
+)
+def test_dump_gains_reads_back_to_equal_gains(tmp_path, name, gains):
+    path = _write(tmp_path, dump_gains(gains, name, comment="two\nlines"))
     assert path.read_text().startswith("# two\n# lines\ncontroller = ")
     assert load_gains_file(path) == gains
 
 
 def test_tunable_fields_are_the_numeric_fields_by_dotted_name():
-    annpd_fields = tunable_fields("annpd")
+    annpd_fields = tunable_fields(AnnPdGains)
     assert annpd_fields["xy.kp_per_s2"] is float and annpd_fields["ann_xy.n_hidden"] is int
     assert "xy.ki_per_s3" not in annpd_fields and "ann_xy.hidden" not in annpd_fields
-    assert "integral_limit_mps2" in tunable_fields("pid") and "ann_xy.gamma_per_s2" not in tunable_fields("pid")
-    assert list(tunable_fields("fcu")) == [
+    assert "integral_limit_mps2" in tunable_fields(PidPosGains) and "ann_xy.gamma_per_s2" not in tunable_fields(
+        PidPosGains
+    )
+    assert list(tunable_fields(FcuGains)) == [
         "MPC_XY_P",
         "MPC_Z_P",
         "MPC_XY_VEL_P_ACC",
@@ -155,7 +171,7 @@ def test_each_error_names_the_line_and_field(tmp_path, text, line, field, words)
 def test_a_missing_file_has_no_line(tmp_path):
     path = tmp_path / "absent.toml"
     with pytest.raises(GainsError) as caught:
-        load_gains(path, "annpd")
+        load_gains(path, ANNPD)
     assert str(caught.value).startswith(f"{path}: file: cannot read it")
 
 
@@ -164,7 +180,7 @@ def test_a_missing_file_has_no_line(tmp_path):
 )
 def test_an_endless_file_or_a_nul_in_the_name_is_one_error(path, words):
     with pytest.raises(GainsError) as caught:
-        load_gains(path, "annpd")
+        load_gains(path, ANNPD)
     assert (caught.value.line, caught.value.field) == (None, "file") and words in caught.value.message
 
 
@@ -211,7 +227,13 @@ def test_the_shipped_pid_variant_is_the_faithful_pid_with_a_clamped_integrator()
     from pathlib import Path
 
     path = Path(__file__).resolve().parents[1] / "missions" / "gains" / "pid_clamped.toml"
-    variant = load_gains(path, "pid")
+    variant = load_gains(path, PID)
     faithful = PidPosGains()
     assert faithful.integrator == "unclamped"
     assert variant == dataclasses.replace(faithful, integrator="clamped", integral_limit_mps2=2.0)
+
+
+def test_the_built_in_gains_classes_pass_the_checks_every_plug_in_gets():
+    """The built-in declarations skip check_gains_class at start-up (``trusted``): it holds here."""
+    for info in BUILTINS.values():
+        assert check_gains_class(info.gains) is None, info.name

@@ -80,8 +80,9 @@ def test_the_control_step_resets_the_controller_once_and_sends_what_it_gives():
     sent = RecordingSetpoints()
     step = ControlStep(sent, "attitude")
     controller = PlugInController(Setpoint("attitude", attitude_q_wxyz=(1.0, 0.0, 0.0, 0.0), thrust=0.4))
-    step.start(controller)
+    step.start(controller, 0.4)
     setpoint = step.update(HERE.t_s, Reference((0.0, 0.0, -3.0)), HERE)
+    step.stop()
     step.send(10_000, setpoint, HERE)
     assert controller.resets == 1 and controller.calls == [10.0]
     assert sent.sent == [("attitude", 10_000, (1.0, 0.0, 0.0, 0.0), 0.4)]
@@ -125,8 +126,9 @@ def test_pid_fcu_idles_on_the_reference_and_holds_where_it_is_after_touchdown():
 def test_a_real_controller_behind_the_control_step():
     sent = RecordingSetpoints()
     step = ControlStep(sent, "attitude")
-    step.start(make_controller("annpd", hover_thrust=0.3, seed=1))
+    step.start(make_controller("annpd", hover_thrust=0.3, seed=1), 0.3)
     setpoint = step.update(0.0, Reference((0.0, 0.0, -1.0)), Estimate(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+    step.stop()
     step.send(0, setpoint, HERE)
     assert setpoint.kind == "attitude" and setpoint.fault is None and len(sent.sent) == 1
 

@@ -19,9 +19,11 @@ from hypothesis import strategies as st
 from support_cli import REPO
 from support_fuzz import accepted_or_own_error, damaged, fresh_folder, fuzz_settings, mutated_lines, no_file_written
 
-from annpd_cli.control import GAINS_BY_CONTROLLER, GainsError, dump_gains, load_gains_file, tunable_fields
+from annpd_cli.control import GainsError, dump_gains, load_gains_file, tunable_fields
 from annpd_cli.mission import MissionError
-from annpd_cli.study.space import SpaceError, load_space
+from annpd_cli.plugin.builtin import BUILTINS
+from annpd_cli.plugin.registry import known_controllers
+from annpd_cli.study.space import SpaceError, load_space, space_text
 from annpd_cli.study.spec import StudyError, load_study
 from annpd_cli.study.toml_text import dumps
 
@@ -88,7 +90,7 @@ def _check(data: bytes, load: Any, errors: tuple[type[Exception], ...], also: tu
 
 _GAINS_KEYS = [
     "controller",
-    *{name for controller in ("annpd", "pid", "fcu") for name in tunable_fields(controller)},
+    *{name for info in BUILTINS.values() for name in tunable_fields(info.gains)},
     "integrator",
     "ann_xy.hidden",
     "attitude.mapping",
@@ -96,20 +98,24 @@ _GAINS_KEYS = [
 ]
 
 
+def _load_gains_file(path):
+    return load_gains_file(path, known_controllers())
+
+
 @FUZZ
 @given(_texts(_documents(_GAINS_KEYS)))
 def test_gains_files_are_accepted_or_refused_in_one_line(data):
-    _check(data, load_gains_file, (GainsError,))
+    _check(data, _load_gains_file, (GainsError,))
 
 
-_GAINS_SKELETONS = [dump_gains(kind()) for kind in GAINS_BY_CONTROLLER.values()]
+_GAINS_SKELETONS = [dump_gains(info.default_gains(), info.name) for info in BUILTINS.values()]
 
 
 @FUZZ
 @given(mutated_lines(_GAINS_SKELETONS, keys=_GAINS_KEYS))
 def test_each_controllers_gains_file_with_line_edits(data):
     """The shared harness's line edits of each controller's full gains file (dump_gains)."""
-    _check(data, load_gains_file, (GainsError,))
+    _check(data, _load_gains_file, (GainsError,))
 
 
 _STUDY_KEYS = [
@@ -161,14 +167,10 @@ _SPACE_KEYS = [
 @FUZZ
 @given(_texts(_documents(_SPACE_KEYS)), st.sampled_from(["annpd", "pid", "fcu"]))
 def test_space_files_are_accepted_or_refused_in_one_line(data, controller):
-    _check(data, lambda path: load_space(path, controller), (SpaceError,))
+    _check(data, lambda path: load_space(path, BUILTINS[controller]), (SpaceError,))
 
 
 @FUZZ
-@given(
-    mutated_lines(
-        [(REPO / "missions" / "tune" / f"{name}.toml").read_text() for name in ("annpd", "pid")], keys=_SPACE_KEYS
-    )
-)
-def test_the_shipped_spaces_with_line_edits(data):
-    _check(data, lambda path: load_space(path, "annpd"), (SpaceError,))
+@given(mutated_lines([space_text(BUILTINS[name]) for name in ("annpd", "pid")], keys=_SPACE_KEYS))
+def test_the_declared_spaces_with_line_edits(data):
+    _check(data, lambda path: load_space(path, BUILTINS["annpd"]), (SpaceError,))

@@ -67,7 +67,7 @@ def test_a_trajectory_csv_travels_inside_the_bundle(tmp_path):
     [
         ('controllers = ["annpd"]\nseeds = "1"\ncolor = 1\n', 4, "color", "unknown key"),
         ('name = "a b"\ncontrollers = ["annpd"]\nseeds = "1"\n', 2, "name", "must be letters"),
-        ('controllers = ["annpd", "lqr"]\nseeds = "1"\n', 2, "controllers[2]", "'lqr' is not a controller"),
+        ('controllers = ["annpd", "lqr"]\nseeds = "1"\n', 2, "controllers[2]", "'lqr': no such controller"),
         ('controllers = ["pid", "pid"]\nseeds = "1"\n', 2, "controllers[2]", "named twice"),
         ("controllers = []\nseeds = '1'\n", 2, "controllers", "non-empty array"),
         ('controllers = ["pid"]\nseeds = "5-1"\n', 3, "seeds", "runs backwards"),
@@ -158,9 +158,8 @@ def test_a_bad_study_is_one_line_and_the_earlier_table_stays(tmp_path):
     path = _study(tmp_path, 'controllers = ["pid", "lqr"]\nseeds = "1"\n')
     done = annpd("sweep", path, "--out", tmp_path / "out", netns=False, timeout_s=60)
     assert done.returncode == 2
-    assert done.stderr.splitlines() == [
-        f"annpd: {path}:2: controllers[2]: 'lqr' is not a controller; choose from annpd, pid, fcu"
-    ]
+    (line,) = done.stderr.splitlines()
+    assert line.startswith(f"annpd: {path}:2: controllers[2]: 'lqr': no such controller; available: annpd, pid, fcu")
     assert table.read_bytes() == before and sorted(p.name for p in table.parent.iterdir()) == ["results.csv"]
 
 

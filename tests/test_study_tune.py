@@ -10,7 +10,8 @@ import pytest
 from support_cli import REPO, annpd
 
 from annpd_cli.control import PidPosGains, load_gains
-from annpd_cli.study.space import SpaceError, load_space
+from annpd_cli.plugin.builtin import BUILTINS
+from annpd_cli.study.space import SpaceError, declared_space, load_space, space_text
 from annpd_cli.study.tune import FAILED_FLIGHT_SCORE_M, flight_score
 
 HOVER = REPO / "missions" / "hover.toml"
@@ -25,19 +26,22 @@ def _space(tmp_path: Path, text: str = SPACE) -> Path:
 
 
 @pytest.mark.parametrize("controller", ["annpd", "pid", "fcu"])
-def test_the_shipped_spaces_load_for_their_controllers(controller):
-    space = load_space(REPO / "missions" / "tune" / f"{controller}.toml", controller)
-    assert len(space.dimensions) >= 5
+def test_the_declared_spaces_load_for_their_controllers_and_as_files(tmp_path, controller):
+    info = BUILTINS[controller]
+    space = declared_space(info)
+    assert space.declared and len(space.dimensions) >= 5
     assert all(d.low < d.high for d in space.dimensions)
+    from_file = load_space(_space(tmp_path, space_text(info)), info)  # annpd controllers --space writes it
+    assert from_file.dimensions == space.dimensions and not from_file.declared
 
 
 def test_a_space_names_gains_by_dotted_name_with_scales(tmp_path):
-    space = load_space(_space(tmp_path), "pid")
+    space = load_space(_space(tmp_path), BUILTINS["pid"])
     assert [(d.name, d.low, d.high, d.scale, d.integer) for d in space.dimensions] == [
         ("xy.kd_per_s", 2.0, 6.0, "linear", False),
         ("xy.ki_per_s3", 0.05, 1.0, "log", False),
     ]
-    integer = load_space(_space(tmp_path, "[ann_z.n_hidden]\nlow = 3\nhigh = 12\n"), "annpd")
+    integer = load_space(_space(tmp_path, "[ann_z.n_hidden]\nlow = 3\nhigh = 12\n"), BUILTINS["annpd"])
     assert integer.dimensions[0].integer
 
 
@@ -66,7 +70,7 @@ def test_a_space_names_gains_by_dotted_name_with_scales(tmp_path):
 def test_each_space_error_names_the_line_and_field(tmp_path, controller, text, line, field, words):
     path = _space(tmp_path, text)
     with pytest.raises(SpaceError) as caught:
-        load_space(path, controller)
+        load_space(path, BUILTINS[controller])
     error = caught.value
     assert (error.path, error.line, error.field) == (str(path), line, field), str(error)
     assert words in error.message
@@ -105,7 +109,7 @@ def test_a_tune_writes_best_gains_scores_them_held_out_and_resumes(tmp_path):
     assert best["holdout"]["completed"] == 1
     # best-gains.toml is PID_pos's gains file with the best values, the rest the defaults; the
     # held-out flight flew exactly it.
-    gains = load_gains(out / "best-gains.toml", "pid")
+    gains = load_gains(out / "best-gains.toml", BUILTINS["pid"])
     assert gains.xy.kd_per_s == best["params"]["xy.kd_per_s"] and gains.xy.ki_per_s3 == best["params"]["xy.ki_per_s3"]
     assert gains.z == PidPosGains().z
     flown = json.loads((holdout_summary.parent / "meta.json").read_text())["controller_gains"]
@@ -145,7 +149,7 @@ def test_another_tune_in_the_same_folder_is_refused_and_nothing_is_lost(tmp_path
     ]
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
     for args, message in (
-        (["lqr", HOVER], "controller 'lqr': choose one of annpd, pid, fcu"),
+        (["lqr", HOVER], "controller 'lqr': no such controller; available: annpd, pid, fcu"),
         (["pid", HOVER, "--params", tmp_path / "nowhere.toml"], f"{tmp_path / 'nowhere.toml'}: file: cannot read it"),
     ):
         space = [] if "--params" in args else ["--params", _space(tmp_path)]
@@ -163,7 +167,7 @@ def _digest(mission: Path) -> str:
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["lqr", HOVER, "--params", "x.toml"], "controller 'lqr': choose one of annpd, pid, fcu"),
+        (["lqr", HOVER, "--params", "x.toml"], "controller 'lqr': no such controller; available: annpd, pid, fcu"),
         (["pid", HOVER, "--params", "SPACE", "--seeds", "2-1"], "--seeds '2-1': range '2-1' runs backwards"),
         (["pid", HOVER, "--params", "SPACE", "--holdout", "x"], "--holdout 'x': use a list such as 1-10 or 1,3,5"),
         (["pid", HOVER, "--params", "SPACE", "--trials", "0"], "--trials 0: must be at least 1"),
@@ -180,7 +184,8 @@ def test_bad_tune_arguments_are_one_line_and_write_nothing(tmp_path, args, messa
             args += [option, value]
     done = annpd("tune", *args, "--out", tmp_path / "out", netns=False, timeout_s=60)
     assert done.returncode == 2
-    assert done.stderr.splitlines() == [f"annpd: {message.replace('BAD', str(bad))}"]
+    (line,) = done.stderr.splitlines()
+    assert line.startswith(f"annpd: {message.replace('BAD', str(bad))}"), line
     assert not (tmp_path / "out").exists()
 
 

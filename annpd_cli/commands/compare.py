@@ -11,6 +11,7 @@ from annpd_cli.commands import options
 
 if TYPE_CHECKING:
     from annpd_cli.mission import Mission
+    from annpd_cli.plugin.declaration import ControllerInfo
 
 
 @dataclass(frozen=True, slots=True)
@@ -19,7 +20,7 @@ class CompareOptions:
 
     mission_path: Path
     mission: Mission
-    controllers: list[str]
+    controllers: list[ControllerInfo]
     seeds: list[int]
     jobs: int
     speed: str
@@ -42,6 +43,7 @@ def compare_options(
 
     Raises:
         BadInput: a bad controller list, ``--jobs`` or ``--speed``.
+        ControllerError: a controller that cannot be found or loaded.
         CompareError: bad ``--seeds``, or ``--gains`` for a controller not flown or given twice.
         GainsError, MissionError: a bad file (its own one-line error).
     """

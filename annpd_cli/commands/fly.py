@@ -34,14 +34,15 @@ def fly_options(
 
     Raises:
         BadInput: a bad option, or one that does not apply (``--speed`` or ``--instance`` with
-            ``--connect``; PID_FCU's gains, which are PX4 parameters, for a real autopilot).
+            ``--connect``; gains that are PX4 parameters, PID_FCU's, for a real autopilot).
+        ControllerError: a controller that cannot be found or loaded (one line).
         SigningKeyError, GainsError, MissionError: a bad file (its own one-line error).
     """
-    from annpd_cli.control import FcuGains, load_gains
+    from annpd_cli.control import load_gains
     from annpd_cli.flight.fly import FlyOptions
     from annpd_cli.mission import load_mission
 
-    options.controller(controller)
+    info = options.controller(controller)
     speed = options.speed(speed)
     _check_instance(instance)
     if connect is not None:
@@ -49,16 +50,16 @@ def fly_options(
             raise BadInput("--speed and --instance apply to the built-in vehicle only, not with --connect")
         options.connect_url(connect)
     key = options.signing_key(signing_key, require_signing)
-    controller_gains = load_gains(gains, controller) if gains is not None else None
-    if connect is not None and isinstance(controller_gains, FcuGains) and controller_gains.px4_params():
+    controller_gains = load_gains(gains, info) if gains is not None else None
+    if connect is not None and controller_gains is not None and info.px4_params(controller_gains):
         raise BadInput(
-            f"--gains {gains}: PID_FCU's gains are PX4 parameters set on the built-in vehicle; "
+            f"--gains {gains}: {info.label}'s gains are PX4 parameters set on the built-in vehicle; "
             "on a real autopilot set them there"
         )
     return FlyOptions(
         mission=load_mission(mission_file),
         mission_path=mission_file,
-        controller=controller,
+        controller=info,
         connect=connect,
         speed=speed,
         instance=instance,

@@ -6,24 +6,33 @@ Every refusal is a ``BadInput`` whose one line names the option and its value.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from annpd_cli.commands.errors import BadInput
-from annpd_cli.control.names import CONTROLLER_IDS
+
+if TYPE_CHECKING:
+    from annpd_cli.plugin.declaration import ControllerInfo
 
 
-def controller(name: str, option: str = "--controller") -> str:
-    """``name`` when it is a controller's id (``option`` names it in the error: ``controller`` for
-    ``annpd tune``'s argument)."""
-    if name not in CONTROLLER_IDS:
-        raise BadInput(f"{option} {name!r}: choose one of {', '.join(CONTROLLER_IDS)}")
-    return name
+def controller(ref: str, option: str = "--controller") -> ControllerInfo:
+    """The controller ``ref`` names: a built-in's or an installed one's name, ``MODULE:CLASS`` or
+    ``FILE.py:CLASS`` (``plugin.registry.find_controller``; its ``ControllerError``, naming
+    ``option``, is the error)."""
+    from annpd_cli.plugin.registry import find_controller
+
+    return find_controller(ref, what=option)
 
 
-def controller_list(text: str) -> list[str]:
-    """The controllers of ``--controllers annpd,pid``, in its order."""
-    chosen = [name.strip() for name in text.split(",") if name.strip()]
-    if not chosen or any(name not in CONTROLLER_IDS for name in chosen):
-        raise BadInput(f"--controllers {text!r}: choose from {', '.join(CONTROLLER_IDS)}")
+def controller_list(text: str) -> list[ControllerInfo]:
+    """The controllers of ``--controllers annpd,pid,FILE.py:CLASS``, in its order, each once."""
+    refs = [ref.strip() for ref in text.split(",") if ref.strip()]
+    if not refs:
+        raise BadInput(f"--controllers {text!r}: name one or more, e.g. annpd,pid,fcu")
+    chosen = [controller(ref, "--controllers") for ref in refs]
+    names = [info.name for info in chosen]
+    for info in chosen:
+        if names.count(info.name) > 1:
+            raise BadInput(f"--controllers {text!r}: {info.name} is named twice")
     return chosen
 
 

@@ -86,7 +86,7 @@ def tune_setup(
     controller: str,
     mission_file: Path,
     *,
-    params: Path,
+    params: Path | None,
     trials: int,
     seeds: str,
     holdout: str,
@@ -94,27 +94,29 @@ def tune_setup(
     jobs: int | None,
     ray: str | None,
 ) -> TuneSetup:
-    """What ``annpd tune CONTROLLER MISSION`` was asked (``annpd tune --help``), each value checked.
+    """What ``annpd tune CONTROLLER MISSION`` was asked (``annpd tune --help``), each value checked;
+    without ``params`` the space is the one the controller declares.
 
     Raises:
-        BadInput, RayAddressError: a bad controller, ``--trials``, or as ``check_engine_options``.
+        BadInput, RayAddressError: a bad ``--trials``, or as ``check_engine_options``.
+        ControllerError: a controller that cannot be found or loaded.
         CompareError: bad ``--seeds`` or ``--holdout``.
-        SpaceError, MissionError: a bad file (its own one-line error).
+        SpaceError, MissionError: a bad file or declared space (its own one-line error).
     """
     from annpd_cli.compare import parse_seeds
     from annpd_cli.study.bundle import read_bundle
-    from annpd_cli.study.space import load_space
+    from annpd_cli.study.space import declared_space, load_space
     from annpd_cli.study.tune import TuneSetup, default_out_dir
 
-    options.controller(controller, "controller")
+    info = options.controller(controller, "controller")
     options.at_least_one(trials, "--trials")
     check_engine_options(jobs, ray)
     train_seeds = parse_seeds(seeds)
     holdout_seeds = parse_seeds(holdout, "--holdout")
-    space = load_space(params, controller)
+    space = load_space(params, info) if params is not None else declared_space(info)
     mission, bundle = read_bundle(mission_file)
     return TuneSetup(
-        controller=controller,
+        controller=info,
         mission_path=mission_file,
         mission=mission,
         bundle=bundle,
@@ -122,5 +124,5 @@ def tune_setup(
         trials=trials,
         seeds=tuple(train_seeds),
         holdout=tuple(holdout_seeds),
-        out_dir=out if out is not None else default_out_dir(controller, mission.name),
+        out_dir=out if out is not None else default_out_dir(info.name, mission.name),
     )

@@ -4,7 +4,8 @@ Pure, deterministic and I/O-free. ``make_controller(name, hover_thrust, gains, s
 ``reset()`` then ``update(t_s, reference, estimate) -> Setpoint`` once per state sample. Each
 controller has its own gains (``AnnPdGains``, ``PidPosGains``, ``FcuGains``), with their derivation
 from the authors' code: ``annpd_cli.control.gains``; ``load_gains(path, controller)`` reads a
-controller's TOML gains file and ``dump_gains`` writes one (``gains_file``).
+controller's TOML gains file and ``dump_gains`` writes one (``gains_file``). How the flight loop
+finds them, and any controller of one's own, by name: ``annpd_cli.plugin``.
 """
 
 from annpd_cli.control.ann import SlidingModeANN
@@ -15,6 +16,7 @@ from annpd_cli.control.attitude import (
 )
 from annpd_cli.control.controllers import (
     AnnPdController,
+    ControllerGains,
     FcuController,
     PidPosController,
     PositionController,
@@ -22,32 +24,27 @@ from annpd_cli.control.controllers import (
     make_controller,
 )
 from annpd_cli.control.gains import (
-    GAINS_BY_CONTROLLER,
     AnnParams,
     AnnPdGains,
     AttitudeParams,
     AxisGains,
-    ControllerGains,
     FcuGains,
     PdAxisGains,
     PidPosGains,
-    controller_of,
 )
 from annpd_cli.control.gains_file import (
     GainsError,
+    GainsOwner,
+    check_gains_class,
     dump_gains,
     gains_with,
     load_gains,
     load_gains_file,
     tunable_fields,
 )
-from annpd_cli.control.names import CONTROLLER_IDS, CONTROLLER_LABELS, controller_label
 from annpd_cli.control.pid import PidAxis
 
 __all__ = [
-    "CONTROLLER_IDS",
-    "CONTROLLER_LABELS",
-    "GAINS_BY_CONTROLLER",
     "AccelerationToAttitude",
     "AnnParams",
     "AnnPdController",
@@ -58,6 +55,7 @@ __all__ = [
     "FcuController",
     "FcuGains",
     "GainsError",
+    "GainsOwner",
     "PdAxisGains",
     "PidAxis",
     "PidPosController",
@@ -66,8 +64,7 @@ __all__ = [
     "Setpoint",
     "SlidingModeANN",
     "attitude_to_acceleration",
-    "controller_label",
-    "controller_of",
+    "check_gains_class",
     "dump_gains",
     "euler_to_quaternion",
     "gains_with",

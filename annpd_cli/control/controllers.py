@@ -14,16 +14,14 @@ from typing import TYPE_CHECKING, Protocol
 from annpd_cli.control.ann import SlidingModeANN
 from annpd_cli.control.attitude import AccelerationToAttitude, euler_to_quaternion
 from annpd_cli.control.gains import (
-    GAINS_BY_CONTROLLER,
     AnnParams,
     AnnPdGains,
     AttitudeParams,
     AxisGains,
-    ControllerGains,
+    FcuGains,
     PidPosGains,
 )
 from annpd_cli.control.hover_thrust import HoverThrustEstimator
-from annpd_cli.control.names import CONTROLLER_IDS
 from annpd_cli.control.pid import PidAxis
 from annpd_cli.state import Estimate, Quaternion, Reference, Vector3
 
@@ -371,6 +369,16 @@ class FcuController:
         return sp
 
 
+ControllerGains = AnnPdGains | PidPosGains | FcuGains
+"""The gains of one built-in controller, whichever it is."""
+
+_GAINS_OF: dict[str, type[AnnPdGains] | type[PidPosGains] | type[FcuGains]] = {
+    "annpd": AnnPdGains,
+    "pid": PidPosGains,
+    "fcu": FcuGains,
+}
+
+
 def make_controller(
     name: str, hover_thrust: float, gains: ControllerGains | None = None, seed: int | None = None
 ) -> PositionController:
@@ -387,9 +395,9 @@ def make_controller(
         ValueError: an unknown name, gains of another controller, or a hover thrust outside (0, 1)
             for "fcu".
     """
-    if name not in GAINS_BY_CONTROLLER:
-        raise ValueError(f"unknown controller {name!r}; expected one of {CONTROLLER_IDS}")
-    if gains is not None and not isinstance(gains, GAINS_BY_CONTROLLER[name]):
+    if name not in _GAINS_OF:
+        raise ValueError(f"unknown controller {name!r}; expected one of {tuple(_GAINS_OF)}")
+    if gains is not None and not isinstance(gains, _GAINS_OF[name]):
         raise ValueError(f"{type(gains).__name__} are not gains of {name!r}")
     if name == "annpd":
         return AnnPdController(hover_thrust, gains if isinstance(gains, AnnPdGains) else None, seed)

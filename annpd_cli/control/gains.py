@@ -3,8 +3,8 @@
 Each controller has its own gains (docs/gains.md, "Units and names"), so that tuning one never
 changes another's: ``AnnPdGains`` (ANN-PD: its PD part, its networks and its attitude mapping),
 ``PidPosGains`` (PID_pos: its PID, integrator and attitude mapping) and ``FcuGains`` (PID_FCU: the
-PX4 position-control parameters set on the vehicle, ``MPC_XY_P``, ...). ``GAINS_BY_CONTROLLER``
-maps each controller name to its class; a gains file names its controller (``gains_file``).
+PX4 position-control parameters set on the vehicle, ``MPC_XY_P``, ...); each controller declares
+its class (``annpd_cli.plugin.builtin``), and a gains file names its controller (``gains_file``).
 
 The control signal ``u`` of each axis is a desired acceleration in m/s² in local NED
 (docs/controller.md, "The attitude mapping"), so the gains are SI. Every name carries its unit, an
@@ -195,8 +195,9 @@ class FcuGains:
 
     The defaults are PX4's (``multicopter_position_control_gain_params.c``; PX4's documented range
     in brackets), which the built-in vehicle boots with, so only the values that differ from them
-    are set (``px4_params``). On the built-in vehicle they are set at boot; a real autopilot keeps
-    its own tuning (set it there, e.g. with QGroundControl).
+    are set (PID_FCU declares its gains PX4 parameters: ``plugin.declaration.ControllerInfo.px4_params``).
+    On the built-in vehicle they are set at boot; a real autopilot keeps its own tuning (set it
+    there, e.g. with QGroundControl).
     """
 
     MPC_XY_P: float = 0.95
@@ -215,51 +216,3 @@ class FcuGains:
     """Vertical velocity I, (m/s²)/m [0.2-3]."""
     MPC_Z_VEL_D_ACC: float = 0.0
     """Vertical velocity D, (m/s²)/(m/s²) [0-2]."""
-
-    def px4_params(self) -> dict[str, float]:
-        """The parameters to set on the vehicle, by PX4 name: those that differ from PX4's defaults."""
-        default = _PX4_DEFAULTS
-        values = {
-            "MPC_XY_P": self.MPC_XY_P,
-            "MPC_Z_P": self.MPC_Z_P,
-            "MPC_XY_VEL_P_ACC": self.MPC_XY_VEL_P_ACC,
-            "MPC_XY_VEL_I_ACC": self.MPC_XY_VEL_I_ACC,
-            "MPC_XY_VEL_D_ACC": self.MPC_XY_VEL_D_ACC,
-            "MPC_Z_VEL_P_ACC": self.MPC_Z_VEL_P_ACC,
-            "MPC_Z_VEL_I_ACC": self.MPC_Z_VEL_I_ACC,
-            "MPC_Z_VEL_D_ACC": self.MPC_Z_VEL_D_ACC,
-        }
-        return {name: value for name, value in values.items() if value != default[name]}
-
-
-_PX4_DEFAULTS: dict[str, float] = {
-    "MPC_XY_P": 0.95,
-    "MPC_Z_P": 1.0,
-    "MPC_XY_VEL_P_ACC": 1.8,
-    "MPC_XY_VEL_I_ACC": 0.4,
-    "MPC_XY_VEL_D_ACC": 0.2,
-    "MPC_Z_VEL_P_ACC": 4.0,
-    "MPC_Z_VEL_I_ACC": 2.0,
-    "MPC_Z_VEL_D_ACC": 0.0,
-}
-"""PX4's defaults of ``FcuGains``' parameters (the same numbers as its field defaults)."""
-
-
-ControllerGains = AnnPdGains | PidPosGains | FcuGains
-"""The gains of one controller, whichever it is."""
-
-GAINS_BY_CONTROLLER: dict[str, type[AnnPdGains] | type[PidPosGains] | type[FcuGains]] = {
-    "annpd": AnnPdGains,
-    "pid": PidPosGains,
-    "fcu": FcuGains,
-}
-"""Each controller's gains class, by the controller's name (``annpd fly --controller``)."""
-
-
-def controller_of(gains: ControllerGains) -> str:
-    """The name of the controller ``gains`` belong to."""
-    if isinstance(gains, AnnPdGains):
-        return "annpd"
-    if isinstance(gains, PidPosGains):
-        return "pid"
-    return "fcu"

@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .. import flightlog
-from ..control import GAINS_BY_CONTROLLER, ControllerGains, FcuGains
 from ..core import client_core
 from ..flightlog import FlightLog
 from ..link import TransportError
@@ -90,7 +89,12 @@ def fly(
             stack.callback(link.close)
             link.wait_heartbeat(timeout_s=10.0)
         log = FlightLog.create(
-            options.log_dir, mission.name, options.controller, seed, meta=_log_meta(options, builtin)
+            options.log_dir,
+            mission.name,
+            options.controller.name,
+            seed,
+            meta=_log_meta(options, builtin),
+            controller_columns=options.controller.log_columns,
         )
         stack.callback(log.close)
         if builtin:
@@ -145,8 +149,13 @@ def _log_meta(options: FlyOptions, builtin: bool) -> dict[str, Any]:
         ],
         "phases": [{"type": p.type, "t_start_s": p.t_start_s, "t_end_s": p.t_end_s} for p in plan.phases],
         "duration_s": plan.duration_s,
-        # Every gain the flight used, defaults included, so a log says how it was flown.
-        "controller_gains": dataclasses.asdict(options.gains or GAINS_BY_CONTROLLER[options.controller]()),
+        # Which controller, from where, and every gain the flight used, defaults included, so a
+        # log says how it was flown.
+        "controller_label": options.controller.label,
+        "controller_source": options.controller.source,
+        "controller_gains": dataclasses.asdict(
+            options.gains if options.gains is not None else options.controller.default_gains()
+        ),
         "command_line": options.command_line,
         # Which core flew: the client's here, the built-in vehicle's once it reports it as it starts.
         "core": {"client": client_core(), "vehicle": None},
@@ -177,7 +186,7 @@ def _start_on(
     transport: UdpInTransport, url: str, instance: int | None, options: FlyOptions, seed: int, log: FlightLog, say: Say
 ) -> tuple[Link, BuiltinVehicle]:
     """Start the vehicle sending to ``transport``'s port; the link over it once the vehicle listens."""
-    vehicle_args = options.mission.vehicle_args(seed) + options.vehicle_args + _boot_params(options.gains)
+    vehicle_args = options.mission.vehicle_args(seed) + options.vehicle_args + _boot_params(options)
     with tempfile.TemporaryDirectory(prefix="annpd-key-") as key_dir:
         if options.signing_key is not None:
             # The vehicle reads the key once at start; the file (mode 0600) is gone right after.
@@ -217,8 +226,10 @@ def _start_on(
     return link, vehicle
 
 
-def _boot_params(gains: ControllerGains | None) -> list[str]:
-    """PID_FCU's gains as the built-in vehicle's boot parameters (``python -m sim --param NAME=VALUE``)."""
-    if not isinstance(gains, FcuGains):
+def _boot_params(options: FlyOptions) -> list[str]:
+    """Gains that are PX4 parameters (PID_FCU's) as the built-in vehicle's boot parameters
+    (``python -m sim --param NAME=VALUE``): those that differ from the autopilot's defaults."""
+    if options.gains is None:
         return []
-    return [arg for name, value in gains.px4_params().items() for arg in ("--param", f"{name}={value!r}")]
+    params = options.controller.px4_params(options.gains)
+    return [arg for name, value in params.items() for arg in ("--param", f"{name}={value!r}")]

@@ -32,12 +32,14 @@ class FlightJob:
 
     Attributes:
         mission_path: the mission file.
-        controller: ``annpd``, ``pid`` or ``fcu``.
+        controller: the controller's name (``annpd``, ``pid``, ``fcu``, a plug-in's).
         seed: the vehicle seed (``--seed``: wind, turbulence, sensor noise).
         log_root: the folder the flight's log folder is made in (``--log-dir``); one per job, so
             that the job's log folder is the newest one in it.
         speed: the built-in vehicle's ``--speed``: ``"max"`` (lockstep), ``"N"`` or ``"1"``.
         gains_path: a ``--gains`` file, or None for the default gains.
+        controller_ref: what the child's ``--controller`` loads the controller by when its name
+            alone does not (``MODULE:CLASS``, an absolute ``FILE.py:CLASS``); None: the name.
     """
 
     mission_path: Path
@@ -46,6 +48,7 @@ class FlightJob:
     log_root: Path
     speed: str = "max"
     gains_path: Path | None = None
+    controller_ref: str | None = None
 
     def command(self) -> list[str]:
         """The child's command line (this Python, ``-m annpd_cli fly ... --quiet --json``)."""
@@ -56,7 +59,7 @@ class FlightJob:
             "fly",
             str(self.mission_path),
             "--controller",
-            self.controller,
+            self.controller_ref or self.controller,
             "--seed",
             str(self.seed),
             "--speed",

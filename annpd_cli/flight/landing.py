@@ -18,7 +18,8 @@ disarms. Our controller stays in control down to touchdown, so the landing error
 AUTO.LAND is the fallback when touchdown has not come :data:`FALLBACK_AFTER_S` mission seconds
 after the land reference reached ground level (the plan's end): the flight is completed by PX4 and
 reported so (``landing.fallback`` in summary.json). If even that has not touched down
-``overrun_s`` seconds later, the flight fails.
+``overrun_s`` seconds later, the flight fails. A controller that failed hands the vehicle over to
+the autopilot at once (:meth:`LandingMonitor.hand_over`): touchdown is then wherever it lands.
 
 :class:`LandingMonitor` applies the rule once per state sample, from our estimate and reference
 and from what the vehicle says (its land detector, armed), and watches the geofence; it sends
@@ -86,6 +87,7 @@ class LandingMonitor:
 
     Flags (latched; mission time in seconds): ``ground_contact`` (and ``ground_contact_t_s``),
     ``rate_descent``, ``landing_fallback`` (AUTO.LAND is due: the loop commands it),
+    ``handed_over`` (the controller failed: the autopilot lands the vehicle, in any phase),
     ``touched_down``, ``geofence_breached``, ``overran``.
     """
 
@@ -103,6 +105,7 @@ class LandingMonitor:
         self.ground_contact_t_s = 0.0
         self.rate_descent = False
         self.landing_fallback = False
+        self.handed_over = False
         self.touched_down = False
         self.geofence_breached = False
         self.overran = False
@@ -113,6 +116,10 @@ class LandingMonitor:
         the vehicle stood at mission start."""
         self.plan = plan
         self.ground_z_m = ground_z_m
+
+    def hand_over(self) -> None:
+        """The controller failed: from now on the autopilot lands the vehicle wherever it is."""
+        self.handed_over = True
 
     def _land_phase_started(self, t_s: float) -> bool:
         plan = self.plan
@@ -144,11 +151,12 @@ class LandingMonitor:
         contact), the landing fallback, the geofence and the overrun; each appends its token."""
         plan = self.plan
         assert plan is not None  # the mission has begun
-        landing = self._land_phase_started(t_s) and plan.phases[-1].type == "land"
+        landing = self.handed_over or (self._land_phase_started(t_s) and plan.phases[-1].type == "land")
         if landing and not self.touched_down and self.on_the_ground(t_s, on_ground, armed):
             self.touched_down = True
             tokens.append("touchdown")
-        if not self.touched_down and not self.landing_fallback and t_s > plan.duration_s + self.fallback_after_s:
+        due = not (self.touched_down or self.landing_fallback or self.handed_over)
+        if due and t_s > plan.duration_s + self.fallback_after_s:
             self.landing_fallback = True
             tokens.append(f"landing_fallback:{FALLBACK_MODE}")  # flightlog.metrics.LANDING_FALLBACK_EVENT
         if not self.geofence_breached and not self.geofence.contains(estimate.position_ned_m):
@@ -159,14 +167,17 @@ class LandingMonitor:
 
     def on_the_ground(self, t_s: float, on_ground: bool, armed: bool) -> bool:
         """At mission time ``t_s``, in the land phase with the vehicle down: its land detector says
-        ``on_ground``, or it has disarmed itself (PX4's auto-disarm) after our ground contact."""
+        ``on_ground``, or it has disarmed itself (PX4's auto-disarm) after our ground contact; once
+        handed over, in any phase: on the ground or disarmed (PX4 disarms a multicopter only landed)."""
+        if self.handed_over:
+            return on_ground or not armed
         return self._land_phase_started(t_s) and (on_ground or (self.ground_contact and not armed))
 
     def controller_flies(self, mode: str, setpoint_kind: str) -> bool:
         """Whether our controller is still flying (else idle setpoints go out): the mission has
         begun, no touchdown, not handed over to the fallback (the vehicle has left OFFBOARD
         after it), and an attitude controller only until ground contact."""
-        handed_over = self.landing_fallback and mode != "OFFBOARD"
+        handed_over = (self.landing_fallback or self.handed_over) and mode != "OFFBOARD"
         return (
             self.plan is not None
             and not self.touched_down

@@ -10,10 +10,13 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from ..control import ControllerGains
 from ..mission import Mission
 from .landing import FALLBACK_AFTER_S
+
+if TYPE_CHECKING:
+    from ..plugin.declaration import ControllerInfo
 
 Say = Callable[[str], None]
 """Where one-line progress messages go."""
@@ -27,7 +30,8 @@ class FlyOptions:
 
     mission: Mission
     mission_path: Path
-    controller: str = "annpd"
+    controller: ControllerInfo
+    """The controller flown (``plugin.registry.find_controller``)."""
     connect: str | None = None
     speed: str = "1"
     instance: int | None = None
@@ -36,8 +40,9 @@ class FlyOptions:
     yes: bool = False
     signing_key: bytes | None = None
     require_signing: bool = False
-    gains: ControllerGains | None = None
-    """The flown controller's gains (None: its defaults); PID_FCU's are set on the built-in vehicle."""
+    gains: Any = None
+    """The flown controller's gains, an instance of its ``gains`` class (None: its defaults); gains
+    that are PX4 parameters (PID_FCU's) are set on the built-in vehicle."""
     command_line: list[str] = field(default_factory=lambda: list(sys.argv))
     #: Mission seconds after the plan's end without touchdown before AUTO.LAND (flight/landing.py).
     landing_fallback_after_s: float = FALLBACK_AFTER_S

@@ -11,6 +11,8 @@ runs the sample through parts with one job each:
    AUTO.LAND fallback, the geofence, the overrun: ``flight/landing.py``);
 3. the control step (``flight/control_step.py``): the controller's setpoint, or an idle one,
    stamped with the sample's ``time_boot_ms`` (which the built-in vehicle's lockstep waits for);
+   when its guard stops a controller that failed, the autopilot lands the vehicle (AUTO.LAND, as
+   the landing fallback) or, after a hang, its offboard-loss failsafe flies it;
 4. the log row (``flightlog.columns.flight_row``) and the view's snapshot (``flight/snapshot.py``).
 
 Everything the runner tells the vehicle goes out just before the setpoint of a sample chosen by the
@@ -32,13 +34,13 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from ..control import PositionController, Setpoint
 from ..flightlog import FlightLog
-from ..flightlog.columns import flight_row
+from ..flightlog.columns import CONTROLLER_FAULT_EVENT, flight_row
 from ..link import Link, ModeChange
 from ..mission import Mission, Plan
 from ..mission.model import Land
 from ..state import Estimate, Reference
 from .checklist import Checklist
-from .control_step import ControlStep
+from .control_step import ControllerFault, ControlStep
 from .events import EventScheduler
 from .landing import FALLBACK_MODE, LandingMonitor
 from .limits import VehicleLimits
@@ -103,9 +105,10 @@ class MissionRunner:
         self.landing = LandingMonitor(
             mission.geofence, land.descent_mps, 1.0 / mission.rate_hz, settings.fallback_after_s, settings.overrun_s
         )
-        self.control = ControlStep(link.setpoints, settings.setpoint_kind)
+        self.control = ControlStep(link.setpoints, settings.setpoint_kind, 1.0 / mission.rate_hz)
         self.fallback: ModeChange | None = None
         self._t0_s = 0.0
+        self._log_width = len(settings.log_columns)
 
     def go(self) -> None:
         """Let the checklist go on past the vehicle's parameters (at once unless ``wait_for_go``)."""
@@ -156,7 +159,7 @@ class MissionRunner:
         self.events.schedule(plan.events)
         self.status.motor_count = checklist.vehicle.motors or DEFAULT_MOTORS
         self.landing.begin(plan, estimate.position_ned_m[2])
-        self.control.start(checklist.controller)
+        self.control.start(checklist.controller, checklist.vehicle.hover_thrust)
         self._t0_s = estimate.t_s
         self.state.started = True
 
@@ -181,17 +184,34 @@ class MissionRunner:
         self, time_boot_ms: int, t_s: float, reference: Reference, estimate: Estimate, tokens: list[str]
     ) -> Setpoint | None:
         """This sample's setpoint, sent: the controller's while it flies (PID_FCU's climb-rate
-        descent at the end), else an idle one (None returned then)."""
+        descent at the end; the guard's safe one after a fault), else an idle one (None returned
+        then); nothing at all once the controller hung."""
         control, landing = self.control, self.landing
+        if control.fault is not None and control.fault.hung:
+            return None  # the setpoints stopped with it: the vehicle's offboard-loss failsafe flies
         if not landing.controller_flies(self.link.status.mode, control.setpoint_kind):
             control.send_idle(time_boot_ms, t_s, estimate, reference, landing)
             return None
+        faulted = control.fault is not None
         setpoint = control.update(estimate.t_s, reference, estimate)
+        if not faulted and control.fault is not None:
+            self._hand_over(control.fault, estimate, tokens)
+        if setpoint is None:  # it hung: nothing goes out; the row says why
+            fault = control.fault.reason if control.fault is not None else None
+            return Setpoint(kind=control.setpoint_kind, fault=fault)
         if setpoint.kind == "position" and landing.descend_by_rate(t_s, reference, estimate, tokens):
             position, velocity = landing.rate_descent_target()
             setpoint = replace(setpoint, position_ned_m=position, velocity_ned_mps=velocity)
         control.send(time_boot_ms, setpoint, estimate)
         return setpoint
+
+    def _hand_over(self, fault: ControllerFault, estimate: Estimate, tokens: list[str]) -> None:
+        """The controller failed at this step: the autopilot lands the vehicle where it is (AUTO.LAND
+        right before this sample's setpoint), unless the step hung: then its offboard-loss failsafe."""
+        tokens.append(f"{CONTROLLER_FAULT_EVENT}:{fault.step}")
+        self.landing.hand_over()
+        if not fault.hung and self.fallback is None:
+            self.fallback = ModeChange(self.link, FALLBACK_MODE, estimate.t_s, before_next_setpoint=True)
 
     # ---------------------------------------------------------------- what is recorded
     def _phase_type(self) -> str:
@@ -208,7 +228,7 @@ class MissionRunner:
         tokens: list[str],
     ) -> list[object]:
         state, status = self.state, self.link.status
-        return flight_row(
+        row = flight_row(
             time_boot_ms,
             t_s if state.started else None,
             state.phase,
@@ -222,6 +242,11 @@ class MissionRunner:
             self.failed_motors,
             tokens,
         )
+        if self._log_width:  # the controller's own columns, after the fixed ones
+            flew = setpoint is not None and self.control.fault is None
+            values = getattr(self.control.controller, "last_log_values", None)  # the plug-in adapter's
+            row += values if flew and values is not None else (None,) * self._log_width
+        return row
 
     def _snapshot(
         self, reference: Reference, estimate: Estimate, setpoint: Setpoint | None, tokens: list[str]

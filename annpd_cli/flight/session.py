@@ -7,6 +7,11 @@ vehicle's preflight checks and confirmation, armed in OFFBOARD, the phases flown
 to the landing fallback), disarmed; Ctrl-C lands it (or holds it on the ground). On a real vehicle
 the parameters ``--set-params`` changed are put back however the flight ended.
 
+The controller is built once the vehicle's limits are known (``plugin.context``), and a
+controller that fails in flight is the control step guard's to catch (``flight/control_step.py``):
+then the flight ends landed by the autopilot (or, after a hang, in its offboard-loss failsafe)
+with the fault in one line.
+
 This module imports pymavlink, the runner and the controllers: ``fly`` imports it only once the
 built-in vehicle's process is starting, so that both load at the same time.
 """
@@ -15,17 +20,22 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from ..control import GAINS_BY_CONTROLLER, FcuGains, PositionController, make_controller
+from ..control import PositionController
 from ..flightlog import FlightLog
 from ..link import HeartbeatLost, Link, LinkError, LinkTimeout, TransportError, change_mode
 from ..mission import Mission
+from ..plugin.adapters import build
+from ..plugin.context import make_context, vehicle_warnings
+from ..plugin.declaration import ControllerError
+from .control_step import ControllerFault, StepTiming
 from .errors import FlightAborted, FlightInterrupted
 from .landing import FALLBACK_MODE
-from .limits import VehicleLimits, attitude_limits, difference_text, hover_thrust_within
+from .limits import VehicleLimits, difference_text
 from .runner import MissionRunner
 from .settings import FlightSettings
 
@@ -39,6 +49,7 @@ RESTORE_TIMEOUT_S = 2.0  # wall seconds per parameter put back after a flight
 TOUCHDOWN_DISARM_TIMEOUT_S = 10.0
 MIN_BATTERY_PCT = 30.0
 GPS_HEALTHY_TIMEOUT_S = 30.0  # wall seconds a real vehicle gets to report its GPS healthy
+FAILSAFE_TIMEOUT_S = 10.0  # wall seconds after a hang for the vehicle's offboard-loss failsafe to show
 
 
 def fly_mission(
@@ -59,7 +70,8 @@ def fly_mission(
     # Answer every state sample from the very first one: a lockstepping vehicle then advances
     # only with us, from t = 0; the runner's checklist does the rest at sample-chosen instants.
     settings = FlightSettings(
-        setpoint_kind="position" if options.controller == "fcu" else "attitude",
+        setpoint_kind=options.controller.setpoint_kind,
+        log_columns=options.controller.log_columns,
         autopilot_params=dict(options.mission.autopilot_params),
         set_params=builtin or options.set_params,
         quiet_streams=builtin,
@@ -67,14 +79,20 @@ def fly_mission(
         builtin=builtin,
         fallback_after_s=options.landing_fallback_after_s,
     )
-    runner = MissionRunner(link, options.mission, _controller_factory(options, seed), settings, log=log, view=view)
+    factory = _controller_factory(options, seed, log.path)
+    runner = MissionRunner(link, options.mission, factory, settings, log=log, view=view)
     link.sample_handler = runner.on_sample
     try:
         _fly_mission(link, runner, options, builtin, url, say, warn, confirm)
     finally:
         link.sample_handler = None
+        runner.control.stop()
+        _report_timing(runner.control.timing, log, warn)
         if not builtin:  # however the flight ended, while the log still records the link
             _restore_params(link, runner, say, warn)
+    fault = runner.control.fault
+    if fault is not None:
+        raise FlightAborted(f"{_fault_text(fault)}; the vehicle landed in {FALLBACK_MODE}; log in {log.path}")
 
 
 def _fly_mission(
@@ -101,7 +119,7 @@ def _fly_mission(
         runner.go()
     try:
         link.wait_until(lambda: runner.state.started, PREFLIGHT_TIMEOUT_S, "the vehicle to arm in OFFBOARD")
-        say(f"armed in OFFBOARD: flying {mission.name} with {options.controller}")
+        say(f"armed in OFFBOARD: flying {mission.name} with {options.controller.name}")
         _fly_to_touchdown(link, runner, say)
         link.wait_until(lambda: runner.state.finished, TOUCHDOWN_DISARM_TIMEOUT_S, "the vehicle to disarm")
     except KeyboardInterrupt:
@@ -110,21 +128,24 @@ def _fly_mission(
         raise FlightInterrupted(f"interrupted: {outcome}; log in {runner.log.path}") from None
 
 
-def _controller_factory(options: FlyOptions, seed: int) -> Callable[[VehicleLimits], PositionController]:
+def _controller_factory(options: FlyOptions, seed: int, log_dir: Path) -> Callable[[VehicleLimits], PositionController]:
     """The runner's ``controller_factory``: the controller for the vehicle's limits (its hover
-    thrust to start from; the attitude mapping within its tilt and thrust limits)."""
+    thrust to start from; the limits of its attitude setpoints), given its context
+    (``plugin.context``). What the controller's own code raises ends the flight before arming."""
+    info = options.controller
 
     def make(vehicle: VehicleLimits) -> PositionController:
-        gains = options.gains or GAINS_BY_CONTROLLER[options.controller]()
-        if isinstance(gains, FcuGains):  # PX4's own position controller: its limits are its own
-            return make_controller(options.controller, hover_thrust=vehicle.hover_thrust, gains=gains, seed=seed)
-        attitude, _ = attitude_limits(gains.attitude, vehicle)  # checked (and warned about) at connect
-        return make_controller(
-            options.controller,
-            hover_thrust=hover_thrust_within(vehicle, attitude),
-            gains=dataclasses.replace(gains, attitude=attitude),
-            seed=seed,
-        )
+        gains = options.gains if options.gains is not None else info.default_gains()
+        try:
+            context, held = make_context(info, gains, vehicle, options.mission.rate_hz, seed, log_dir)
+            return build(info, context, held)
+        except ControllerError as exc:
+            raise FlightAborted(f"{exc}: nothing was armed") from None
+        except Exception as exc:  # noqa: BLE001 - a plug-in's constructor: anything it raises is one line
+            raise FlightAborted(
+                f"controller {info.name} ({info.source}) could not be built: {type(exc).__name__}: {exc}: "
+                "nothing was armed"
+            ) from None
 
     return make
 
@@ -153,14 +174,13 @@ def _report_vehicle(link: Link, runner: MissionRunner, options: FlyOptions, buil
             )
     for text in checklist.warnings:
         warn(f"{options.mission_path}: {text}")
-    gains = options.gains or GAINS_BY_CONTROLLER[options.controller]()
-    if not isinstance(gains, FcuGains):
-        try:
-            _, limit_warnings = attitude_limits(gains.attitude, vehicle)
-        except ValueError as exc:
-            raise FlightAborted(f"{exc}: nothing was armed") from None
-        for text in limit_warnings:
-            warn(text)
+    gains = options.gains if options.gains is not None else options.controller.default_gains()
+    try:
+        limit_warnings = vehicle_warnings(gains, vehicle)
+    except ValueError as exc:
+        raise FlightAborted(f"{exc}: nothing was armed") from None
+    for text in limit_warnings:
+        warn(text)
 
 
 def _restore_params(link: Link, runner: MissionRunner, say: Say, warn: Say) -> None:
@@ -182,16 +202,56 @@ def _restore_params(link: Link, runner: MissionRunner, say: Say, warn: Say) -> N
         say(f"restored the vehicle's parameters: {', '.join(restored)}")
 
 
+def _report_timing(timing: StepTiming, log: FlightLog, warn: Say) -> None:
+    """The controller's steps against their budget: in meta.json always, a warning when any step
+    took longer (the budget is the control period at real time, wall seconds)."""
+    log.add_meta("control_timing", dataclasses.asdict(timing))
+    if timing.over_budget:
+        warn(
+            f"the controller's step took longer than its budget of {timing.budget_s * 1e3:.3g} ms (the control "
+            f"period at real time) at {timing.over_budget} of {timing.steps} steps, first at step "
+            f"{timing.first_over_step}, at most {timing.worst_s * 1e3:.3g} ms (step {timing.worst_step})"
+        )
+
+
+def _fault_text(fault: ControllerFault) -> str:
+    return f"controller fault at step {fault.step} (vehicle time {fault.t_s:.2f} s): {fault.reason}"
+
+
+def _watch_fault(link: Link, runner: MissionRunner, said: bool, say: Say) -> bool:
+    """Say once what the guard caught; after a hang, wait for the vehicle's offboard-loss
+    failsafe to show in its heartbeat and end the flight (FlightAborted). Returns whether said."""
+    fault = runner.control.fault
+    if fault is None:
+        return said
+    if not said:
+        then = (
+            "no setpoint since: the vehicle's offboard-loss failsafe takes over"
+            if fault.hung
+            else (f"{FALLBACK_MODE} commanded")
+        )
+        say(f"{_fault_text(fault)}: {then}")
+    if fault.hung:
+        link.wait_until(lambda: link.status.mode != "OFFBOARD", FAILSAFE_TIMEOUT_S, "the offboard-loss failsafe")
+        assert runner.log is not None  # fly gives the runner its log
+        raise FlightAborted(
+            f"{_fault_text(fault)}: no setpoint since; the vehicle's offboard-loss failsafe took over: it is in "
+            f"{link.status.mode}; log in {runner.log.path}"
+        )
+    return True
+
+
 def _fly_to_touchdown(link: Link, runner: MissionRunner, say: Say) -> None:
     state, landing, settings = runner.state, runner.landing, runner.settings
-    fallback_said = False
+    fallback_said = fault_said = False
     while not landing.touched_down:
         link.pump(0.05)
         link.check_heartbeat()
+        fault_said = _watch_fault(link, runner, fault_said, say)
         if not link.status.armed and state.started and not runner.on_the_ground():
             raise FlightAborted(f"the vehicle disarmed in flight at t = {state.t_s:.1f} s (mode {link.status.mode})")
         fallback = runner.fallback
-        if fallback is not None and not fallback_said:
+        if fallback is not None and not fallback_said and runner.control.fault is None:
             say(
                 f"no touchdown {settings.fallback_after_s:g} s after the plan ended: "
                 f"{FALLBACK_MODE} commanded (the landing fallback)"
@@ -285,6 +345,6 @@ def _preflight_real_vehicle(
         f"alt {-lpn.z:.1f} m" + (f", battery {battery.battery_remaining} %" if battery is not None else "")
     )
     _report_vehicle(link, runner, options, False, say, warn)
-    question = f"Arm and fly '{mission.name}' with {options.controller} on {link.url}?"
+    question = f"Arm and fly '{mission.name}' with {options.controller.name} on {link.url}?"
     if not options.yes and (confirm is None or not confirm(question)):
         raise FlightAborted("not confirmed: nothing was armed")

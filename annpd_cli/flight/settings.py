@@ -24,6 +24,7 @@ class FlightSettings:
         fallback_after_s: mission seconds after the plan's end without touchdown before AUTO.LAND
             is commanded (``flight/landing.py``).
         overrun_s: abort margin after the fallback, in mission seconds.
+        log_columns: the controller's own flight.csv columns, after the fixed ones.
     """
 
     setpoint_kind: str
@@ -34,3 +35,4 @@ class FlightSettings:
     builtin: bool = False
     fallback_after_s: float = FALLBACK_AFTER_S
     overrun_s: float = 60.0
+    log_columns: tuple[str, ...] = ()

@@ -32,6 +32,9 @@ TEXT_COLUMNS: frozenset[str] = frozenset({"phase_type", "mode", "landed_state", 
 # Several events logged in one control step share the ``event`` field, separated by this (and
 # so do the motor numbers in ``failed_motors``).
 EVENT_SEPARATOR = ";"
+# The event of the control step at which the guard stopped a controller that failed
+# (``controller_fault:<step>``; the ``fault`` field of that row says why).
+CONTROLLER_FAULT_EVENT = "controller_fault"
 # The setpoint's columns, u_pd_x to hover_thrust_var: empty while no controller flies.
 _NO_SETPOINT: tuple[None, ...] = (None,) * (
     FLIGHT_CSV_COLUMNS.index("hover_thrust_var") - FLIGHT_CSV_COLUMNS.index("u_pd_x") + 1
@@ -162,14 +165,17 @@ _FORMATTERS = {
 }
 
 
-def format_row(values: Sequence[object]) -> bytes:
-    """One ``flight.csv`` line (UTF-8, ending in ``\\n``) from values in FLIGHT_CSV_COLUMNS order.
+def format_row(values: Sequence[object], columns: int = len(FLIGHT_CSV_COLUMNS)) -> bytes:
+    """One ``flight.csv`` line (UTF-8, ending in ``\\n``) from values in column order: the
+    FLIGHT_CSV_COLUMNS, then the controller's own when it declares any (``columns`` in all).
 
     Raises ValueError when the number of values is not the number of columns.
     """
-    if len(values) != len(FLIGHT_CSV_COLUMNS):
-        raise ValueError(f"a flight.csv row needs {len(FLIGHT_CSV_COLUMNS)} values, got {len(values)}")
+    if len(values) != columns:
+        raise ValueError(f"a flight.csv row needs {columns} values, got {len(values)}")
     return (",".join([format_field(value) for value in values]) + "\n").encode()
 
 
-HEADER_LINE: bytes = (",".join(FLIGHT_CSV_COLUMNS) + "\n").encode()
+def header_line(columns: Sequence[str] = FLIGHT_CSV_COLUMNS) -> bytes:
+    """The header line of a flight.csv of these ``columns``."""
+    return (",".join(columns) + "\n").encode()

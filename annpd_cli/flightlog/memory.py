@@ -36,13 +36,15 @@ _QUOTED_OR_CHANGED = re.compile(r'[,"\r\n]')  # what the CSV quotes, or turns in
 
 
 class RowMemory:
-    """The ``flight.csv`` rows written so far (append each as it is written; ``rows`` at the end)."""
+    """The ``flight.csv`` rows written so far (append each as it is written; ``rows`` at the end),
+    of the log's ``columns`` (FLIGHT_CSV_COLUMNS, then a controller's own: numbers)."""
 
-    def __init__(self) -> None:
+    def __init__(self, columns: Sequence[str] = FLIGHT_CSV_COLUMNS) -> None:
+        self._columns = tuple(columns)
         self._rows: list[tuple[object, ...]] | None = []
 
     def append(self, values: Sequence[object]) -> None:
-        """Keep one row: ``values`` in FLIGHT_CSV_COLUMNS order, as given to ``FlightLog.write_row``."""
+        """Keep one row: ``values`` in the columns' order, as given to ``FlightLog.write_row``."""
         rows = self._rows
         if rows is None:
             return
@@ -60,11 +62,11 @@ class RowMemory:
         from annpd_cli.flightlog.reader import FlightRows  # numpy: the writer does not need it
 
         n_rows = len(self._rows)
-        by_column = list(zip(*self._rows, strict=True)) if n_rows else [() for _ in FLIGHT_CSV_COLUMNS]
-        if len(by_column) != len(FLIGHT_CSV_COLUMNS):
+        by_column = list(zip(*self._rows, strict=True)) if n_rows else [() for _ in self._columns]
+        if len(by_column) != len(self._columns):
             return None
         columns: dict[str, np.ndarray] = {}
-        for name, values in zip(FLIGHT_CSV_COLUMNS, by_column, strict=True):
+        for name, values in zip(self._columns, by_column, strict=True):
             column = _typed(name, values)
             if column is None:
                 return None

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from annpd_cli.flightlog.columns import EVENT_SEPARATOR
+from annpd_cli.flightlog.columns import CONTROLLER_FAULT_EVENT, EVENT_SEPARATOR
 from annpd_cli.flightlog.reader import FlightRows
 
 MOTOR_FAILURE_EVENT = "motor_failure"
@@ -24,8 +24,9 @@ TOUCHDOWN_EVENT = "touchdown"
 # ``landing_fallback:<mode>``: no touchdown in time, the flight loop commanded <mode> (AUTO.LAND).
 LANDING_FALLBACK_EVENT = "landing_fallback"
 # A mission in which one of these happened did not complete as planned (``geofence``: the flight
-# runner's token for leaving the mission's geofence; docs/contracts.md §5 lists every token).
-ABORT_EVENTS = ("geofence",)
+# runner's token for leaving the mission's geofence; ``controller_fault``: the control step's guard
+# stopped the controller; docs/contracts.md §5 lists every token).
+ABORT_EVENTS = ("geofence", CONTROLLER_FAULT_EVENT)
 
 
 @dataclass(frozen=True, slots=True)

@@ -19,7 +19,12 @@ Verdicts:
   planned descent). ``crash_reason`` says which, else None. A slower ground contact from
   which the vehicle climbs back is reported in ``ground_contact`` but is not a crash.
 - ``completed``: landed, touchdown in the mission's last phase, a disarmed row at or after
-  touchdown, no ``geofence`` event (``metrics.ABORT_EVENTS``), and not crashed.
+  touchdown, no ``geofence`` or ``controller_fault`` event (``metrics.ABORT_EVENTS``), and not
+  crashed.
+- ``controller_fault``: present only when the control step's guard stopped the controller (its
+  ``controller_fault:<step>`` event): ``{"step", "t_s", "reason"}``, the reason from that row's
+  ``fault``. The autopilot then landed the vehicle where it was, so coming down or touching down
+  outside the land phase after it is no crash (the descent rule still holds).
 
 Metrics, over the mission window (t = 0 to touchdown; see ``annpd_cli.flightlog.metrics``):
 ``tracking`` (``tracking_metrics``), ``max_speed_mps`` (horizontal speed of the estimate),
@@ -44,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from annpd_cli.flightlog.columns import CONTROLLER_FAULT_EVENT
 from annpd_cli.flightlog.meta import load_meta_json
 from annpd_cli.flightlog.metrics import (
     ABORT_EVENTS,
@@ -98,8 +104,9 @@ def build_summary(
     speed_mps = ground_speed_mps(rows)[mission]
     accel_mps2 = acceleration_mps2(vehicle_time_s(rows), rows.vector("est_v", "_mps"), params.accel_window_s)[mission]
     contact = ground_contact_index(rows, mission, params)
-    crash_reason = _crash_reason(rows, mission, touchdown, contact, params)
     all_events = events(rows)
+    fault = _controller_fault(rows, all_events)
+    crash_reason = _crash_reason(rows, mission, touchdown, contact, params, handed_over=fault is not None)
     n_phases = len(meta["phases"])
     completed = _completed(rows, touchdown, crash_reason, n_phases, all_events)
     summary = {
@@ -125,7 +132,22 @@ def build_summary(
         "log_dir": str(log_dir),
         "metrics_params": dataclasses.asdict(params),
     }
+    if fault is not None:
+        summary["controller_fault"] = fault
     return _json_safe(summary)
+
+
+def _controller_fault(rows: FlightRows, all_events: list[tuple[int, str]]) -> dict[str, Any] | None:
+    """The ``controller_fault`` object of summary.json (module docstring), or None."""
+    for index, token in all_events:
+        name, _, step = token.partition(":")
+        if name == CONTROLLER_FAULT_EVENT:
+            return {
+                "step": int(step) if step.isdecimal() else None,
+                "t_s": _finite_or_none(rows["t_s"][index]),
+                "reason": str(rows["fault"][index]),
+            }
+    return None
 
 
 def _completed(
@@ -142,9 +164,15 @@ def _completed(
 
 
 def _crash_reason(
-    rows: FlightRows, mission: np.ndarray, touchdown: int | None, contact: int | None, params: MetricsParams
+    rows: FlightRows,
+    mission: np.ndarray,
+    touchdown: int | None,
+    contact: int | None,
+    params: MetricsParams,
+    handed_over: bool = False,
 ) -> str | None:
-    """Why the flight counts as crashed (see ``build_summary``), or None."""
+    """Why the flight counts as crashed (see ``build_summary``), or None; ``handed_over``: the
+    autopilot landed it after a controller fault (a touchdown in any phase is then planned)."""
     limit = f"(limit {params.crash_descent_mps} m/s)"
     if contact is not None:
         phase = f"phase {int(rows['phase'][contact])} ({rows['phase_type'][contact]})"
@@ -152,12 +180,12 @@ def _crash_reason(
         descent_mps = descent_before_mps(rows, contact, params.crash_window_s)
         if descent_mps is not None and descent_mps > params.crash_descent_mps:
             return f"hit the ground {where}, descending at {descent_mps:.2f} m/s {limit}"
-        if not climbs_back_after(rows, contact, mission, params):
+        if not handed_over and not climbs_back_after(rows, contact, mission, params):
             return f"came down {where} and did not climb back"
     if touchdown is None:
         return None
     phase_type = str(rows["phase_type"][touchdown])
-    if phase_type != "land":
+    if phase_type != "land" and not handed_over:
         return f"touchdown in phase {int(rows['phase'][touchdown])} ({phase_type or 'none'}), not in a land phase"
     descent_mps = descent_before_mps(rows, touchdown, params.crash_window_s)
     if descent_mps is not None and descent_mps > params.crash_descent_mps:

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from annpd_cli import __version__
-from annpd_cli.flightlog.columns import HEADER_LINE, format_row
+from annpd_cli.flightlog.columns import FLIGHT_CSV_COLUMNS, format_row, header_line
 from annpd_cli.flightlog.memory import RowMemory
 from annpd_cli.flightlog.tlog import TlogWriter, write_all
 
@@ -51,14 +51,15 @@ class FlightLog:
     Attributes: ``path`` (the directory), ``tlog`` (the TlogWriter of ``telemetry.tlog``).
     """
 
-    def __init__(self, path: Path, csv_fd: int, tlog: TlogWriter) -> None:
+    def __init__(self, path: Path, csv_fd: int, tlog: TlogWriter, columns: Sequence[str] = FLIGHT_CSV_COLUMNS) -> None:
         """Wrap already created files; use ``FlightLog.create`` instead."""
         self.path = path
         self.tlog = tlog
+        self.columns = tuple(columns)
         self._csv_fd: int | None = csv_fd
         self._rows = bytearray()  # formatted rows not yet written
         self._first_buffered_ms: int | None = None  # time_boot_ms of the oldest of them
-        self._memory = RowMemory()
+        self._memory = RowMemory(self.columns)
         #: What meta.json holds (:meth:`create` fills it).
         self.meta: dict[str, Any] = {}
 
@@ -71,8 +72,10 @@ class FlightLog:
         seed: int,
         meta: dict[str, Any],
         created_utc: datetime | None = None,
+        controller_columns: Sequence[str] = (),
     ) -> FlightLog:
-        """Make the log directory under ``root_dir`` and write meta.json and the flight.csv header.
+        """Make the log directory under ``root_dir`` and write meta.json and the flight.csv header:
+        FLIGHT_CSV_COLUMNS, then ``controller_columns`` (the flown controller's own, if any).
 
         The directory is ``<UTC yyyymmddTHHMMSSZ>-<mission>-<controller>-s<seed>`` (characters
         unsafe in file names replaced by ``_``), with ``-2``, ``-3``, ... appended when it exists
@@ -114,8 +117,9 @@ class FlightLog:
         }
         write_json_atomic(path / META_JSON, full_meta)
         csv_fd = os.open(path / FLIGHT_CSV, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_APPEND, 0o644)
-        write_all(csv_fd, HEADER_LINE)
-        log = cls(path, csv_fd, TlogWriter(path / TELEMETRY_TLOG))
+        columns = (*FLIGHT_CSV_COLUMNS, *controller_columns)
+        write_all(csv_fd, header_line(columns))
+        log = cls(path, csv_fd, TlogWriter(path / TELEMETRY_TLOG), columns)
         log.meta = full_meta
         return log
 
@@ -131,7 +135,7 @@ class FlightLog:
         return self.path / FLIGHT_CSV
 
     def write_row(self, values: Sequence[object]) -> None:
-        """Append one control step to flight.csv, values in FLIGHT_CSV_COLUMNS order (the first,
+        """Append one control step to flight.csv, values in the order of ``columns`` (the first,
         ``time_boot_ms``, an int).
 
         Formatting: see ``columns.format_field`` (None -> empty, floats repr-exact). The row is
@@ -144,7 +148,7 @@ class FlightLog:
         row_ms = values[0] if values else None
         if not isinstance(row_ms, int):
             raise ValueError(f"a flight.csv row starts with time_boot_ms, an int, not {row_ms!r}")
-        self._rows += format_row(values)
+        self._rows += format_row(values, len(self.columns))
         self._memory.append(values)
         first_ms = self._first_buffered_ms
         if first_ms is None:

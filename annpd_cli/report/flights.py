@@ -9,7 +9,6 @@ from typing import Any
 
 import numpy as np
 
-from annpd_cli.control.names import controller_label
 from annpd_cli.flightlog import FlightRows, MetricsParams, read_flight_csv, read_meta
 from annpd_cli.flightlog.metrics import (
     DEFAULT_METRICS_PARAMS,
@@ -18,6 +17,7 @@ from annpd_cli.flightlog.metrics import (
     mission_mask,
     touchdown_index,
 )
+from annpd_cli.plugin.registry import controller_label
 
 
 @dataclass(frozen=True)
@@ -36,9 +36,10 @@ class LoadedFlight:
     label: str
 
 
-def flight_label(controller: str, seed: int) -> str:
-    """The legend and column name of a flight: its controller's label and the seed."""
-    return f"{controller_label(controller)} s{seed}"
+def flight_label(controller: str, seed: int, label: str | None = None) -> str:
+    """The legend and column name of a flight: its controller's label (``label``, as its log
+    records it, else the one annpd knows) and the seed."""
+    return f"{label or controller_label(controller)} s{seed}"
 
 
 def unique_labels(labels: list[str]) -> list[str]:
@@ -60,6 +61,7 @@ def load_flights(log_dirs: Sequence[Path | str], params: MetricsParams = DEFAULT
         rows = read_flight_csv(log_dir)
         mission = mission_mask(rows, touchdown_index(rows, params))
         failure = failure_segment(rows, mission) if mission.any() else None
-        loaded.append((log_dir, meta, rows, mission, failure, flight_label(meta["controller"], meta["seed"])))
+        label = flight_label(meta["controller"], meta["seed"], meta.get("controller_label"))
+        loaded.append((log_dir, meta, rows, mission, failure, label))
     labels = unique_labels([item[-1] for item in loaded])
     return [LoadedFlight(*item[:-1], label) for item, label in zip(loaded, labels, strict=True)]

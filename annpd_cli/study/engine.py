@@ -45,12 +45,15 @@ class StudyFlight:
     Attributes:
         tag: the caller's name for it (unique within a run; returned with the result).
         mission: the mission to fly, after the grid's overrides.
-        controller: ``annpd``, ``pid`` or ``fcu``.
+        controller: the controller's name (``annpd``, ``pid``, ``fcu``, a plug-in's).
         seed: the vehicle seed.
         gains_toml: the controller's gains file text, or None for its defaults.
         out_dir: the study's output folder on the caller (absolute).
         log_subdir: where under the output folder the flight's log folder goes (relative).
         study_name: names the temporary folder of a worker that cannot write to ``out_dir``.
+        controller_ref: how the worker's ``annpd fly`` loads the controller when its name alone
+            does not (``FlightJob.controller_ref``): the worker must reach it (docs/writing-a-controller.md,
+            "On a cluster").
     """
 
     tag: str
@@ -61,6 +64,7 @@ class StudyFlight:
     out_dir: str
     log_subdir: str
     study_name: str
+    controller_ref: str | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,7 +98,15 @@ def fly_study_flight(flight: StudyFlight, cancel: threading.Event | None = None)
                 write_text_atomically(gains_path, flight.gains_toml)
     except OSError as exc:
         return FlownFlight(flight, None, f"cannot write the flight's files on {host}: {exc}", host, None)
-    job = FlightJob(mission_path, flight.controller, flight.seed, base / flight.log_subdir, "max", gains_path)
+    job = FlightJob(
+        mission_path,
+        flight.controller,
+        flight.seed,
+        base / flight.log_subdir,
+        "max",
+        gains_path,
+        controller_ref=flight.controller_ref,
+    )
     result = run_flight_job(job, cancel)
     summary = result.summary
     if summary is None and result.returncode == FLIGHT_ABORTED and result.log_dir is not None:

@@ -15,12 +15,13 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from annpd_cli.control.names import controller_label
+from annpd_cli.plugin.registry import controller_color, controller_label
 from annpd_cli.study.results import ERROR_METRIC
 
 FIGURES_DIR = "figures"
 HEATMAP_FILE = "heatmap_mean_error.png"
-COLORS = {"annpd": "tab:blue", "pid": "tab:orange", "fcu": "tab:purple"}
+OTHER_COLORS = ("tab:green", "tab:red", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+"""The colours of controllers that declare none (the built-in three declare theirs), in turn."""
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.-]+")
 
 
@@ -66,7 +67,7 @@ def _box_plot(rows: Sequence[Mapping[str, str]], key: str | None, controllers: S
                 positions.append(index + (number - (len(controllers) - 1) / 2) * width)
         if not data:
             continue
-        color = COLORS.get(controller, "tab:gray")
+        color = controller_color(controller) or OTHER_COLORS[number % len(OTHER_COLORS)]
         ax.boxplot(
             data,
             positions=positions,

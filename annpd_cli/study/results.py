@@ -25,7 +25,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from annpd_cli.compare import RATIOS, mean_std
+from annpd_cli.compare import mean_std
+from annpd_cli.plugin.registry import declared_ratios
 from annpd_cli.study.engine import FlownFlight
 from annpd_cli.study.files import write_text_atomically
 
@@ -193,7 +194,8 @@ def aggregate(
 ) -> list[dict[str, Any]]:
     """summary.json's ``cells``: per grid cell (in the order first seen) and controller, the counts
     ``runs``, ``completed``, ``crashed`` and mean ± std of each of ``METRICS`` over the rows, and
-    ANN-PD's mean error over each baseline's (``ratios``, None without both)."""
+    the mean-error ratios the controllers declare (``ratios``: ANN-PD's over each baseline's, None
+    without both; ``plugin.registry.declared_ratios``)."""
     cells: dict[tuple[str, ...], list[Mapping[str, str]]] = {}
     for row in rows:
         cells.setdefault(tuple(row[key] for key in grid_keys), []).append(row)
@@ -213,7 +215,7 @@ def aggregate(
                 entry[metric] = mean_std([v for v in (_number(row.get(metric)) for row in mine) if v is not None])
             per_controller[controller] = entry
         ratios = {}
-        for key, top, bottom in RATIOS:
+        for key, top, bottom in declared_ratios(controllers):
             a = per_controller.get(top, {}).get(ERROR_METRIC, {}).get("mean")
             b = per_controller.get(bottom, {}).get(ERROR_METRIC, {}).get("mean")
             ratios[key] = a / b if a is not None and b else None

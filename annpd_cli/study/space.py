@@ -11,10 +11,15 @@
 parameters of its gains file (``MPC_XY_P``, ...). A name that is not a numeric gain of the
 controller, a bound the controller's gains refuse, ``low >= high`` and the like are a
 ``SpaceError`` naming the file, the line and the field.
+
+Every controller may declare its default space (``search_space``, the same tables as data:
+``plugin.builtin`` has the built-in three's); ``declared_space`` checks it the same way, and
+``space_text`` writes it as a file to start one's own from.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import hashlib
 import math
@@ -27,6 +32,7 @@ from annpd_cli.control import GainsError, gains_with, tunable_fields
 from annpd_cli.files import parse_toml, read_settings_text
 from annpd_cli.mission.errors import FileFieldError
 from annpd_cli.mission.locate import locate_lines
+from annpd_cli.plugin.declaration import ControllerInfo
 
 SCALES = ("linear", "log")
 _BOUND_KEYS = ("low", "high", "scale")
@@ -54,15 +60,17 @@ class Dimension:
 @dataclass(frozen=True, slots=True)
 class Space:
     """A validated space file: its ``path``, the ``controller`` it tunes, its ``dimensions`` in the
-    file's order and ``digest`` (of the file's text: a resumed tune must search the same space)."""
+    file's order and ``digest`` (of the file's text: a resumed tune must search the same space);
+    ``declared``: the controller's own default space, not a file (``path`` then names it)."""
 
     path: Path
     controller: str
     dimensions: tuple[Dimension, ...]
     digest: str
+    declared: bool = False
 
 
-def load_space(path: Path, controller: str) -> Space:
+def load_space(path: Path, controller: ControllerInfo) -> Space:
     """Read and validate the space file at ``path`` for ``controller``.
 
     Raises:
@@ -73,13 +81,47 @@ def load_space(path: Path, controller: str) -> Space:
     """
     name_text = str(path)
     text = read_settings_text(path, SpaceError)
-    data = parse_toml(text, name_text, SpaceError)
-    lines = locate_lines(text)
+    return _space(parse_toml(text, name_text, SpaceError), path, locate_lines(text), text, controller)
+
+
+def declared_space(controller: ControllerInfo) -> Space:
+    """The default space ``controller`` declares (``search_space``), checked as a file is; its
+    errors name it as ``<name>.search_space`` (no line).
+
+    Raises:
+        SpaceError: it declares none, or one that is not valid (as ``load_space``).
+    """
+    source = Path(f"{controller.name}.search_space")
+    if not controller.search_space:
+        raise SpaceError(str(source), None, "file", f"{controller.name} declares no search space: give --params FILE")
+    space = _space(controller.search_space, source, {}, space_text(controller, comment=False), controller)
+    return dataclasses.replace(space, declared=True)
+
+
+def space_text(controller: ControllerInfo, comment: bool = True) -> str:
+    """The space ``controller`` declares, as the text of a space file (``annpd controllers --space``);
+    ``comment``: a first line saying whose it is."""
+    out = [f"# {controller.label}'s default tuning space ({controller.source})"] if comment else []
+    for name, table in controller.search_space.items():
+        out.append(f'\n["{name}"]')
+        out += [
+            f"{key} = {value!r}" if not isinstance(value, str) else f'{key} = "{value}"' for key, value in table.items()
+        ]
+    return "\n".join(out) + "\n"
+
+
+def _space(
+    data: Mapping[str, Any], path: Path, lines: Mapping[str, int], text: str, controller: ControllerInfo
+) -> Space:
+    """The space of the tables ``data`` (from ``path``, whose fields are at ``lines``)."""
+    name_text = str(path)
 
     def error(field: str, message: str) -> SpaceError:
         return SpaceError(name_text, lines.get(field), field, message)
 
-    fields = tunable_fields(controller)
+    fields = tunable_fields(controller.gains)
+    if not fields:
+        raise SpaceError(name_text, None, "file", f"{controller.name} has no numeric gains to tune")
     dimensions = [
         _dimension(name, table, fields, controller, name_text, error) for name, table in _leaves(data, "", error)
     ]
@@ -87,7 +129,8 @@ def load_space(path: Path, controller: str) -> Space:
         raise SpaceError(
             name_text, None, "file", f"no gains to tune: add a table per gain, e.g. [{next(iter(fields))}]"
         )
-    return Space(path, controller, tuple(dimensions), hashlib.sha256(text.encode("utf-8")).hexdigest()[:16])
+    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+    return Space(path, controller.name, tuple(dimensions), digest)
 
 
 def _leaves(node: Mapping[str, Any], prefix: str, error: _Error) -> list[tuple[str, Mapping[str, Any]]]:
@@ -108,7 +151,7 @@ def _dimension(
     name: str,
     table: Mapping[str, Any],
     fields: Mapping[str, type],
-    controller: str,
+    controller: ControllerInfo,
     path: str,
     error: _Error,
 ) -> Dimension:
@@ -117,7 +160,7 @@ def _dimension(
             name, list(fields), n=1
         )
         hint = f"did you mean {close[0]}?" if close else f"expected one of {', '.join(fields)}"
-        raise error(name, f"not a numeric gain of {controller}; {hint}")
+        raise error(name, f"not a numeric gain of {controller.name}; {hint}")
     for key in table:
         if key not in _BOUND_KEYS:
             raise error(f"{name}.{key}", f"unknown key; expected {', '.join(_BOUND_KEYS)}")

@@ -4,7 +4,7 @@ A study file is TOML::
 
     name = "wind-and-failure"                # names the output folder; default: the file's stem
     mission = "../missions/paper.toml"       # relative to the study file
-    controllers = ["annpd", "pid", "fcu"]
+    controllers = ["annpd", "pid", "fcu"]    # names, MODULE:CLASS or FILE.py:CLASS (relative)
     seeds = "1-5"                            # as compare --seeds, or an array of integers
     [grid]                                   # optional: the product of all lists
     "vehicle.wind.speed_mps" = [0.0, 5.0, 8.0]
@@ -27,11 +27,14 @@ from pathlib import Path
 from typing import Any
 
 from annpd_cli.compare import CompareError, parse_seeds
-from annpd_cli.control import CONTROLLER_IDS, load_gains
+from annpd_cli.control import load_gains
 from annpd_cli.files import parse_toml, read_settings_text
 from annpd_cli.mission import Mission, MissionError
 from annpd_cli.mission.errors import FileFieldError
 from annpd_cli.mission.locate import locate_lines
+from annpd_cli.plugin.builtin import BUILTINS
+from annpd_cli.plugin.declaration import ControllerError, ControllerInfo
+from annpd_cli.plugin.registry import find_controller
 from annpd_cli.study.bundle import MissionBundle, OverrideError, check_bundle, read_bundle
 
 _KEYS = ("name", "mission", "controllers", "seeds", "grid", "gains")
@@ -63,7 +66,8 @@ class Study:
         name: the study's name (the default output folder ``logs/studies/<name>/``).
         mission_path: the mission file (resolved against the study file's folder).
         mission: the mission as loaded (its own name, plan, ...).
-        controllers: the controllers flown, in the file's order.
+        controllers: the controllers flown (their names), in the file's order.
+        controller_refs: how a flight's ``annpd fly --controller`` loads each, by name.
         seeds: the vehicle seeds, in order, without repeats.
         grid_keys: the grid's dotted keys, as written.
         cells: every point of the grid (the product, in the keys' order; one cell without a grid).
@@ -76,6 +80,7 @@ class Study:
     mission_path: Path
     mission: Mission
     controllers: tuple[str, ...]
+    controller_refs: Mapping[str, str]
     seeds: tuple[int, ...]
     grid_keys: tuple[str, ...]
     cells: tuple[Cell, ...]
@@ -121,7 +126,7 @@ def load_study(path: Path) -> Study:
     if not isinstance(name, str) or not _NAME.fullmatch(name):
         raise error("name", f"{name!r} (it names the output folder) must be letters, digits, '.', '-' or '_'")
     mission_path, mission, bundle = _mission(data, path, error)
-    controllers = _controllers(data, error)
+    controllers = _controllers(data, path, error)
     seeds = _seeds(data, error)
     grid = _grid(data.get("grid", {}), error)
     cells = _cells(grid, bundle, error)
@@ -131,7 +136,8 @@ def load_study(path: Path) -> Study:
         name=name,
         mission_path=mission_path,
         mission=mission,
-        controllers=controllers,
+        controllers=tuple(info.name for info in controllers),
+        controller_refs={info.name: info.ref for info in controllers},
         seeds=seeds,
         grid_keys=tuple(key for key, _ in grid),
         cells=cells,
@@ -157,18 +163,24 @@ def _mission(data: Mapping[str, Any], path: Path, error: _Error) -> tuple[Path, 
     return mission_path, mission, bundle
 
 
-def _controllers(data: Mapping[str, Any], error: _Error) -> tuple[str, ...]:
+def _controllers(data: Mapping[str, Any], path: Path, error: _Error) -> tuple[ControllerInfo, ...]:
+    """Each controller of the file: a name, ``MODULE:CLASS`` or ``FILE.py:CLASS`` (relative to the
+    study file's folder), found as ``--controller`` finds it."""
     value = data.get("controllers")
     if not isinstance(value, list) or not value:
-        raise error("controllers", f"must be a non-empty array of controller names ({', '.join(CONTROLLER_IDS)})")
+        raise error("controllers", f"must be a non-empty array of controllers (names such as {', '.join(BUILTINS)})")
+    found: list[ControllerInfo] = []
     for number, item in enumerate(value, start=1):
-        if item not in CONTROLLER_IDS:
-            raise error(
-                f"controllers[{number}]", f"{item!r} is not a controller; choose from {', '.join(CONTROLLER_IDS)}"
-            )
-        if value.index(item) != number - 1:
-            raise error(f"controllers[{number}]", f"{item} is named twice")
-    return tuple(value)
+        if not isinstance(item, str):
+            raise error(f"controllers[{number}]", f"{item!r} is not a controller's name")
+        try:
+            info = find_controller(item, relative_to=path.parent, what="")
+        except ControllerError as exc:
+            raise error(f"controllers[{number}]", str(exc)) from None
+        if any(other.name == info.name for other in found):
+            raise error(f"controllers[{number}]", f"{info.name} is named twice")
+        found.append(info)
+    return tuple(found)
 
 
 def _seeds(data: Mapping[str, Any], error: _Error) -> tuple[int, ...]:
@@ -248,22 +260,23 @@ def _checked(
 
 
 def _gains(
-    table: Any, path: Path, controllers: tuple[str, ...], error: _Error
+    table: Any, path: Path, controllers: tuple[ControllerInfo, ...], error: _Error
 ) -> tuple[dict[str, str], dict[str, Path]]:
     if not isinstance(table, dict):
         raise error("gains", "must be a table: controller = gains file")
+    by_name = {info.name: info for info in controllers}
     texts: dict[str, str] = {}
     paths: dict[str, Path] = {}
     for controller, value in table.items():
         field = f"gains.{controller}"
-        if controller not in controllers:
-            raise error(field, f"{controller!r} is not among the study's controllers ({', '.join(controllers)})")
+        if controller not in by_name:
+            raise error(field, f"{controller!r} is not among the study's controllers ({', '.join(by_name)})")
         if not isinstance(value, str) or not value:
             raise error(field, "must be the path of a gains file (a string)")
         gains_path = path.parent / value
         if not gains_path.is_file():
             raise error(field, f"no such file: {gains_path}")
-        load_gains(gains_path, controller)  # GainsError: the file's own line
+        load_gains(gains_path, by_name[controller])  # GainsError: the file's own line
         texts[controller] = gains_path.read_text(encoding="utf-8")
         paths[controller] = gains_path
     return texts, paths

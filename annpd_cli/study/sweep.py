@@ -19,7 +19,7 @@ from typing import Any
 
 from rich.table import Table
 
-from annpd_cli.control.names import controller_label
+from annpd_cli.plugin.registry import controller_label
 from annpd_cli.study.engine import Engine, FlownFlight, StudyFlight
 from annpd_cli.study.figures import write_study_figures
 from annpd_cli.study.results import (
@@ -86,6 +86,7 @@ def plan(study: Study, out_dir: Path, table: ResultsTable) -> tuple[list[Planned
                     out_dir=str(out_dir.resolve()),
                     log_subdir=f"runs/{cell.bundle.digest}/{controller}-s{seed}",
                     study_name=study.name,
+                    controller_ref=study.controller_refs[controller],
                 )
                 todo.append(PlannedFlight(flight, cell.values, digest))
     return todo, skipped

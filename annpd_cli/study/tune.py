@@ -32,6 +32,7 @@ from typing import Any
 from annpd_cli.compare import mean_std
 from annpd_cli.control import GainsError, dump_gains, gains_with
 from annpd_cli.mission import Mission
+from annpd_cli.plugin.declaration import ControllerInfo
 from annpd_cli.study.bundle import MissionBundle
 from annpd_cli.study.engine import Engine, FlownFlight, StudyFlight
 from annpd_cli.study.files import write_text_atomically
@@ -64,10 +65,11 @@ class TuneInterrupted(KeyboardInterrupt):
 
 @dataclass(frozen=True, slots=True)
 class TuneSetup:
-    """What ``annpd tune`` was asked: the controller, its mission (and bundle), the space, the
-    number of complete trials wanted, the training and held-out seeds and the output folder."""
+    """What ``annpd tune`` was asked: the controller, its mission (and bundle), the space (a file,
+    or the one the controller declares), the number of complete trials wanted, the training and
+    held-out seeds and the output folder."""
 
-    controller: str
+    controller: ControllerInfo
     mission_path: Path
     mission: Mission
     bundle: MissionBundle
@@ -112,7 +114,7 @@ def open_study(setup: TuneSetup) -> Any:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     attrs = {
-        "controller": setup.controller,
+        "controller": setup.controller.name,
         "mission_digest": setup.bundle.digest,
         "space_digest": setup.space.digest,
         "seeds": list(setup.seeds),
@@ -159,12 +161,13 @@ def _flight(setup: TuneSetup, gains_toml: str, seed: int, tag: str, log_subdir: 
     return StudyFlight(
         tag=tag,
         mission=setup.bundle,
-        controller=setup.controller,
+        controller=setup.controller.name,
         seed=seed,
         gains_toml=gains_toml,
         out_dir=str(setup.out_dir.resolve()),
         log_subdir=log_subdir,
-        study_name=f"tune-{setup.controller}-{setup.mission.name}",
+        study_name=f"tune-{setup.controller.name}-{setup.mission.name}",
+        controller_ref=setup.controller.ref,
     )
 
 
@@ -232,13 +235,13 @@ def _start_trial(
         trial.set_user_attr("refused", exc.message)
         study.tell(trial, FAILED_FLIGHT_SCORE_M)
         return
-    text = dump_gains(gains, comment=f"annpd tune: trial {trial.number}")
+    text = dump_gains(gains, setup.controller.name, comment=f"annpd tune: trial {trial.number}")
     trial_dir = f"trials/{trial.number:04d}"
     write_text_atomically(setup.out_dir / trial_dir / "gains.toml", text)
     running[trial.number] = _TrialRun(trial, text)
     for seed in setup.seeds:
         tag = f"{trial.number}/{seed}"
-        engine.submit(_flight(setup, text, seed, tag, f"{trial_dir}/{setup.controller}-s{seed}"))
+        engine.submit(_flight(setup, text, seed, tag, f"{trial_dir}/{setup.controller.name}-s{seed}"))
 
 
 def _record_flight(setup: TuneSetup, study: Any, running: dict[int, _TrialRun], flown: FlownFlight) -> str | None:
@@ -271,17 +274,19 @@ def _finish(setup: TuneSetup, study: Any, engine: Engine, on_flight: OnFlight | 
     best = study.best_trial
     gains = gains_with(setup.controller, best.params, str(setup.space.path))
     train = best.user_attrs.get("train") or {"mean": best.value, "std": None, "n": 0, "completed": 0, "scores": {}}
+    name = setup.controller.name
+    params = "" if setup.space.declared else f" --params {setup.space.path}"
     header = (
-        f"annpd tune {setup.controller} {setup.mission_path} --params {setup.space.path}: trial {best.number}, "
+        f"annpd tune {setup.controller.ref} {setup.mission_path}{params}: trial {best.number}, "
         f"train score {train['mean']:.4f} m (seeds {_seed_text(setup.seeds)})"
     )
     best_path = setup.out_dir / BEST_GAINS
-    write_text_atomically(best_path, dump_gains(gains, comment=header))
+    write_text_atomically(best_path, dump_gains(gains, name, comment=header))
     summaries: dict[int, dict[str, Any] | None] = {}
-    holdout_text = dump_gains(gains)
+    holdout_text = dump_gains(gains, name)
     try:
         for seed in setup.holdout:
-            flight = _flight(setup, holdout_text, seed, str(seed), f"holdout/{setup.controller}-s{seed}")
+            flight = _flight(setup, holdout_text, seed, str(seed), f"holdout/{name}-s{seed}")
             engine.submit(flight)
         while engine.pending:
             for flown in engine.wait():
@@ -294,13 +299,14 @@ def _finish(setup: TuneSetup, study: Any, engine: Engine, on_flight: OnFlight | 
     holdout = _scores(summaries, setup.holdout) if setup.holdout else None
     if holdout is not None:
         header += f"; held out {holdout['mean']:.4f} ± {holdout['std']:.4f} m (seeds {_seed_text(setup.holdout)})"
-        write_text_atomically(best_path, dump_gains(gains, comment=header))
+        write_text_atomically(best_path, dump_gains(gains, name, comment=header))
     states = [trial.state for trial in study.get_trials(deepcopy=False)]
     result = {
-        "controller": setup.controller,
+        "controller": name,
         "mission": setup.mission.name,
         "mission_path": str(setup.mission_path),
         "space_path": str(setup.space.path),
+        "space_declared": setup.space.declared,
         "seeds": list(setup.seeds),
         "holdout_seeds": list(setup.holdout),
         "failed_flight_score_m": FAILED_FLIGHT_SCORE_M,
