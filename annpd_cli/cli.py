@@ -49,7 +49,8 @@ fail_app = typer.Typer(help="Inject failures into a running vehicle.", no_args_i
 app.add_typer(mission_app, name="mission")
 app.add_typer(fail_app, name="fail")
 
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+# No emoji codes either: a path such as "controller.py:X:" is text, not ":x:".
+err_console = Console(stderr=True, highlight=False, soft_wrap=True, emoji=False)
 # Tables on stdout: a pipe or a file gets 120 columns, not rich's 80, so Table 1 stays readable.
 TABLE_WIDTH_NOT_A_TTY = 120
 
@@ -81,9 +82,9 @@ def _out(default: str) -> Any:
 
 
 def _stdout_console() -> Console:
-    console = Console(highlight=False)
+    console = Console(highlight=False, emoji=False)
     if not console.is_terminal:
-        console = Console(highlight=False, width=TABLE_WIDTH_NOT_A_TTY)
+        console = Console(highlight=False, width=TABLE_WIDTH_NOT_A_TTY, emoji=False)
     return console
 
 

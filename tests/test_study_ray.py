@@ -16,6 +16,7 @@ import pytest
 from support_cli import REPO, annpd, private_netns_prefix
 
 HOVER = REPO / "missions" / "hover.toml"
+SE3 = f"{REPO / 'examples' / 'se3' / 'annpd_se3' / 'controller.py'}:Se3Controller"
 
 pytestmark = [
     pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="Ray is not installed (the cluster extra)"),
@@ -29,8 +30,9 @@ def _rows(table: Path) -> dict[tuple[str, str], dict[str, str]]:
 
 
 def test_a_study_on_local_ray_matches_the_process_pool(tmp_path):
+    """ANN-PD and a controller of one's own, loaded from its file by each Ray worker's flight."""
     study = tmp_path / "ray.toml"
-    study.write_text(f'name = "ray"\nmission = "{HOVER}"\ncontrollers = ["annpd", "pid"]\nseeds = "1"\n')
+    study.write_text(f'name = "ray"\nmission = "{HOVER}"\ncontrollers = ["annpd", "{SE3}"]\nseeds = "1"\n')
     on_ray = annpd("sweep", study, "--out", tmp_path / "ray", "--ray", "auto", "--jobs", "2", "--json", timeout_s=300)
     assert on_ray.returncode == 0, on_ray.stderr[-3000:]
     assert json.loads(on_ray.stdout.strip().splitlines()[-1]) == {
@@ -40,7 +42,7 @@ def test_a_study_on_local_ray_matches_the_process_pool(tmp_path):
     pooled = annpd("sweep", study, "--out", tmp_path / "pool", "--jobs", "2", timeout_s=300)
     assert pooled.returncode == 0, pooled.stderr[-3000:]
     ray_rows, pool_rows = _rows(tmp_path / "ray" / "results.csv"), _rows(tmp_path / "pool" / "results.csv")
-    assert set(ray_rows) == set(pool_rows) == {("annpd", "1"), ("pid", "1")}
+    assert set(ray_rows) == set(pool_rows) == {("annpd", "1"), ("se3", "1")}
     for key, row in ray_rows.items():
         # Lockstep flights are deterministic: the same flight on either engine, bit for bit.
         assert row["tracking.mean_error_m"] == pool_rows[key]["tracking.mean_error_m"]

@@ -30,7 +30,7 @@ from typing import Protocol
 from ..control import PositionController, Setpoint
 from ..state import Estimate, Quaternion, Reference, Vector3
 from .landing import LandingMonitor
-from .watchdog import StepHung, Watchdog
+from .watchdog import HANG_AFTER_S, StepHung, Watchdog
 
 SPOOL_DOWN_S = 1.0  # mission seconds from ground contact to zero thrust (attitude controllers)
 UNIT_QUATERNION_TOLERANCE = 1e-3  # |‖q‖ − 1| beyond this is no attitude (PX4 takes q as given)
@@ -79,10 +79,17 @@ class SetpointSender(Protocol):
 class ControlStep:
     """Setpoints for one flight, sent to ``setpoints``: ``setpoint_kind`` "attitude" or "position"
     (what the controller sends, and so what the idle setpoints are); ``budget_s``: the time a step
-    may take at real time (wall seconds, the control period). ``fault`` is the guard's verdict
-    (None while the controller flies), ``timing`` the steps against their budget."""
+    may take at real time (wall seconds, the control period); ``hang_after_s``: when a step that has
+    not returned counts as hung. ``fault`` is the guard's verdict (None while the controller
+    flies), ``timing`` the steps against their budget."""
 
-    def __init__(self, setpoints: SetpointSender, setpoint_kind: str, budget_s: float = math.inf) -> None:
+    def __init__(
+        self,
+        setpoints: SetpointSender,
+        setpoint_kind: str,
+        budget_s: float = math.inf,
+        hang_after_s: float = HANG_AFTER_S,
+    ) -> None:
         self._setpoints = setpoints
         self.setpoint_kind = setpoint_kind
         self.controller: PositionController | None = None
@@ -91,7 +98,7 @@ class ControlStep:
         self._last_thrust = 0.0
         self._hover_thrust = 0.0
         self._last_good: Setpoint | None = None
-        self._watchdog = Watchdog()
+        self._watchdog = Watchdog(hang_after_s)
 
     def start(self, controller: PositionController, hover_thrust: float) -> None:
         """Fly ``controller`` from this sample on (mission t = 0): reset, then updated every sample,

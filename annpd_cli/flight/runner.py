@@ -114,6 +114,10 @@ class MissionRunner:
         """Let the checklist go on past the vehicle's parameters (at once unless ``wait_for_go``)."""
         self.checklist.go()
 
+    def mission_time_s(self, t_vehicle_s: float) -> float:
+        """The mission time (s) of vehicle time ``t_vehicle_s`` (s), once the mission has begun."""
+        return t_vehicle_s - self._t0_s
+
     def on_the_ground(self) -> bool:
         """In the land phase with the vehicle down, as the vehicle says now (``LandingMonitor.on_the_ground``)."""
         return self.landing.on_the_ground(self.state.t_s, self.status.on_ground, self.link.status.armed)

@@ -92,7 +92,7 @@ def fly_mission(
             _restore_params(link, runner, say, warn)
     fault = runner.control.fault
     if fault is not None:
-        raise FlightAborted(f"{_fault_text(fault)}; the vehicle landed in {FALLBACK_MODE}; log in {log.path}")
+        raise FlightAborted(f"{_fault_text(fault, runner)}; the vehicle landed in {FALLBACK_MODE}; log in {log.path}")
 
 
 def _fly_mission(
@@ -214,8 +214,8 @@ def _report_timing(timing: StepTiming, log: FlightLog, warn: Say) -> None:
         )
 
 
-def _fault_text(fault: ControllerFault) -> str:
-    return f"controller fault at step {fault.step} (vehicle time {fault.t_s:.2f} s): {fault.reason}"
+def _fault_text(fault: ControllerFault, runner: MissionRunner) -> str:
+    return f"controller fault at step {fault.step} (t = {runner.mission_time_s(fault.t_s):.2f} s): {fault.reason}"
 
 
 def _watch_fault(link: Link, runner: MissionRunner, said: bool, say: Say) -> bool:
@@ -230,13 +230,13 @@ def _watch_fault(link: Link, runner: MissionRunner, said: bool, say: Say) -> boo
             if fault.hung
             else (f"{FALLBACK_MODE} commanded")
         )
-        say(f"{_fault_text(fault)}: {then}")
+        say(f"{_fault_text(fault, runner)}: {then}")
     if fault.hung:
         link.wait_until(lambda: link.status.mode != "OFFBOARD", FAILSAFE_TIMEOUT_S, "the offboard-loss failsafe")
         assert runner.log is not None  # fly gives the runner its log
         raise FlightAborted(
-            f"{_fault_text(fault)}: no setpoint since; the vehicle's offboard-loss failsafe took over: it is in "
-            f"{link.status.mode}; log in {runner.log.path}"
+            f"{_fault_text(fault, runner)}: no setpoint since; the vehicle's offboard-loss failsafe took over: "
+            f"it is in {link.status.mode}; log in {runner.log.path}"
         )
     return True
 

@@ -9,7 +9,7 @@ from typing import Any
 
 from rich.table import Table
 
-from annpd_cli.flightlog import MetricsParams, build_summary
+from annpd_cli.flightlog import MetricsParams, build_summary, read_meta
 from annpd_cli.flightlog.metrics import DEFAULT_METRICS_PARAMS
 from annpd_cli.report.flights import flight_label, unique_labels
 
@@ -49,15 +49,21 @@ def format_value(value: object) -> str:
     return str(value)
 
 
-def summary_table(summaries: list[dict[str, Any]], title: str = "Flight metrics") -> Table:
+def summary_table(
+    summaries: list[dict[str, Any]], title: str = "Flight metrics", controller_labels: Sequence[str | None] = ()
+) -> Table:
     """A rich table with one column per flight (controller and seed) and one row per metric.
 
     Rows: the verdicts, duration, tracking metrics, speed, acceleration, landing and failure
-    metrics of ``build_summary``, then the mean error of every phase flown.
+    metrics of ``build_summary``, then the mean error of every phase flown. ``controller_labels``:
+    each flight's controller label as its log records it (else the one annpd knows).
     """
     table = Table(title=title)
     table.add_column("metric", style="bold")
-    labels = unique_labels([flight_label(s["controller"], s["seed"]) for s in summaries])
+    given = list(controller_labels) or [None] * len(summaries)
+    labels = unique_labels(
+        [flight_label(s["controller"], s["seed"], label) for s, label in zip(summaries, given, strict=True)]
+    )
     for label in labels:
         table.add_column(label, justify="right")
     for name, value in _ROWS:
@@ -101,6 +107,7 @@ def report(
     summaries = [build_summary(log_dir, params) for log_dir in log_dirs]
     figure_dir = Path(out_dir) if out_dir is not None else default_report_dir(log_dirs)
     write_figures(log_dirs, figure_dir, dpi=dpi, params=params)
-    table = summary_table(summaries, title=f"Mission '{summaries[0]['mission']}'")
+    labels = [read_meta(log_dir).get("controller_label") for log_dir in log_dirs]
+    table = summary_table(summaries, title=f"Mission '{summaries[0]['mission']}'", controller_labels=labels)
     table.caption = f"figures: {figure_dir}"
     return summaries, table
