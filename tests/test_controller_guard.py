@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 from support_cli import annpd
+from support_vehicle import write_short_mission
 
 from annpd_cli.control import Setpoint, make_controller
 from annpd_cli.flight.control_step import ControlStep, unsendable
@@ -27,29 +28,6 @@ HERE = Estimate(10.0, (0.0, 0.0, -2.0), (0.0, 0.0, 0.0))
 THERE = Reference((0.0, 0.0, -2.0), yaw_rad=0.3)
 LEVEL = (1.0, 0.0, 0.0, 0.0)
 SUPPORT = "tests/support_controllers.py"
-
-SHORT = """\
-name = "short"
-
-[settings]
-rate_hz = 50
-
-[geofence]
-radius_m = 20.0
-max_altitude_m = 10.0
-
-[[phase]]
-type = "takeoff"
-altitude_m = 2.0
-speed_mps = 1.5
-
-[[phase]]
-type = "hover"
-duration_s = 3.0
-
-[[phase]]
-type = "land"
-"""
 
 
 class Scripted:
@@ -159,10 +137,9 @@ def test_steps_over_their_budget_are_counted_with_the_slowest():
 
 
 def _fly(tmp_path: Path, controller: str, *args: str, timeout_s: float = 180.0):
-    mission = tmp_path / "short.toml"
-    mission.write_text(SHORT)
     done = annpd(
-        "fly", mission, "--controller", f"{SUPPORT}:{controller}", "--quiet", "--log-dir", tmp_path / "logs", *args,
+        "fly", write_short_mission(tmp_path), "--controller", f"{SUPPORT}:{controller}", "--quiet",
+        "--log-dir", tmp_path / "logs", *args,
         timeout_s=timeout_s,
     )  # fmt: skip
     (log_dir,) = (tmp_path / "logs").iterdir()

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 from support_cli import REPO, annpd
+from support_vehicle import write_short_mission
 
 from annpd_cli.flightlog import FLIGHT_CSV_COLUMNS, read_flight_csv
 from annpd_cli.plugin.builtin import BUILTINS
@@ -24,37 +25,6 @@ from annpd_cli.study.space import declared_space
 EXAMPLE = REPO / "examples" / "se3"
 SE3 = "examples/se3/annpd_se3/controller.py:Se3Controller"
 SUPPORT = "tests/support_controllers.py"
-
-SHORT = """\
-name = "short"
-
-[settings]
-rate_hz = 50
-reference = "smooth"
-
-[geofence]
-radius_m = 20.0
-max_altitude_m = 10.0
-
-[[phase]]
-type = "takeoff"
-altitude_m = 2.0
-speed_mps = 1.5
-
-[[phase]]
-type = "dash"
-to = [3.0, 0.0, 2.0]
-speed_mps = 2.0
-
-[[phase]]
-type = "land"
-"""
-
-
-def _mission(tmp_path: Path) -> Path:
-    path = tmp_path / "short.toml"
-    path.write_text(SHORT)
-    return path
 
 
 def _installed(site: Path, distribution: str, entry_points: dict[str, str]) -> None:
@@ -174,7 +144,7 @@ def test_an_installed_controller_flies_by_its_name_with_its_own_log_columns(tmp_
     site = tmp_path / "site"
     _installed(site, "annpd-se3", {"se3": "annpd_se3:Se3Controller"})
     done = annpd(
-        "fly", _mission(tmp_path), "--controller", "se3", "--speed", "max", "--quiet", "--json",
+        "fly", write_short_mission(tmp_path), "--controller", "se3", "--speed", "max", "--quiet", "--json",
         "--log-dir", tmp_path / "logs", env=_env(site, EXAMPLE), timeout_s=120,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
@@ -197,7 +167,7 @@ def test_an_installed_controller_flies_by_its_name_with_its_own_log_columns(tmp_
 
 
 def test_compare_sweep_and_tune_fly_a_controller_from_its_file(tmp_path):
-    mission = _mission(tmp_path)
+    mission = write_short_mission(tmp_path)
     compared = annpd(
         "compare", mission, "--controllers", f"annpd,{SE3}", "--seeds", "1", "--jobs", "2", "--json",
         "--out", tmp_path / "compare", timeout_s=240,

@@ -1,5 +1,6 @@
 """Flights against a real PX4 SITL, opt-in: the SIH hexarotor flies the built-in tests' square and
-the paper's scenario scaled to it, with each controller, rotor 1 stopped in the second.
+the paper's scenario scaled to it, with each controller, rotor 1 stopped in the second; and the
+square with the SE(3) example controller, loaded from its file as a user would.
 
 Runs when ``PX4_SITL_DIR`` names a PX4-Autopilot checkout built for ``px4_sitl_default`` (SIH
 airframe ``10044_sihsim_hex``) and a private network namespace is possible; otherwise each flight
@@ -30,7 +31,8 @@ SKIP_REASON = px4_sitl.skip_reason()
 needs_px4 = pytest.mark.skipif(SKIP_REASON is not None, reason=SKIP_REASON or "")
 
 BOOT_PARAMS = {"COM_RC_IN_MODE": "1", "NAV_DLL_ACT": "0", "COM_RCL_EXCEPT": "4", "SDLOG_BACKEND": "0"}
-LANDING_BOUND_M = {"annpd": 1.0, "fcu": 1.0, "pid": 2.0}
+LANDING_BOUND_M = {"annpd": 1.0, "fcu": 1.0, "pid": 2.0, "se3": 1.0}
+SE3 = f"{REPO / 'examples' / 'se3' / 'annpd_se3' / 'controller.py'}:Se3Controller"  # from its file
 FLIGHT_TIMEOUT_S = 600.0
 
 
@@ -72,6 +74,14 @@ def test_the_square_on_px4(controller, tmp_path):
     # The hexarotor says MAV_TYPE quadrotor; CA_ROTOR_COUNT is the motor count.
     assert "vehicle: 6 motors (CA_ROTOR_COUNT 6)" in stderr
     _check_landed_by_touchdown(flight, _summary(tmp_path), controller)
+
+
+@needs_px4
+def test_a_controller_of_ones_own_flies_the_square_on_px4(tmp_path):
+    flight, _ = _fly_on_px4("sih_square.toml", SE3, tmp_path)
+    summary = _summary(tmp_path)
+    assert summary["controller"] == "se3"
+    _check_landed_by_touchdown(flight, summary, "se3")
 
 
 @needs_px4

@@ -34,7 +34,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from ..control import PositionController, Setpoint
 from ..flightlog import FlightLog
-from ..flightlog.columns import CONTROLLER_FAULT_EVENT, flight_row
+from ..flightlog.columns import flight_row
 from ..link import Link, ModeChange
 from ..mission import Mission, Plan
 from ..mission.model import Land
@@ -212,7 +212,7 @@ class MissionRunner:
     def _hand_over(self, fault: ControllerFault, estimate: Estimate, tokens: list[str]) -> None:
         """The controller failed at this step: the autopilot lands the vehicle where it is (AUTO.LAND
         right before this sample's setpoint), unless the step hung: then its offboard-loss failsafe."""
-        tokens.append(f"{CONTROLLER_FAULT_EVENT}:{fault.step}")
+        tokens.append(f"controller_fault:{fault.step}")  # flightlog.columns.CONTROLLER_FAULT_EVENT
         self.landing.hand_over()
         if not fault.hung and self.fallback is None:
             self.fallback = ModeChange(self.link, FALLBACK_MODE, estimate.t_s, before_next_setpoint=True)

@@ -11,7 +11,6 @@ at what is installed, so flying them costs no discovery; their names are reserve
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any
 
 from annpd_cli.control import AnnPdGains, FcuGains, PidPosGains, PositionController, make_controller
@@ -71,22 +70,32 @@ FCU_SPACE = {
 """PID_FCU's default tuning space: PX4's position-control gains, set on the built-in vehicle at boot."""
 
 
-@dataclass(frozen=True)
 class BuiltinController:
-    """A built-in controller's declaration (the attributes of ``interface.ControllerClass``);
-    called with ``(context, gains)`` it builds the controller (``control.make_controller``)."""
+    """A built-in controller's declaration (the attributes of ``interface.ControllerClass``, as
+    keywords); called with ``(context, gains)`` it builds the controller (``control.make_controller``).
+    A plain class, not a dataclass: made at every start of ``annpd fly``."""
 
-    name: str
-    label: str
-    output: str
-    gains: type[Any]
-    search_space: dict[str, dict[str, Any]]
-    paper_results: dict[str, float]
-    color: str
-    compared_with: tuple[str, ...] = ()
-    gains_are_px4_params: bool = False
-    estimates_hover_thrust: bool = False
-    annpd_interface: int = field(default=INTERFACE_VERSION)
+    annpd_interface = INTERFACE_VERSION
+
+    def __init__(
+        self,
+        *,
+        name: str,
+        label: str,
+        output: str,
+        gains: type[Any],
+        search_space: dict[str, dict[str, Any]],
+        paper_results: dict[str, float],
+        color: str,
+        compared_with: tuple[str, ...] = (),
+        gains_are_px4_params: bool = False,
+        estimates_hover_thrust: bool = False,
+    ) -> None:
+        self.name, self.label, self.output, self.gains = name, label, output, gains
+        self.search_space, self.paper_results, self.color = search_space, paper_results, color
+        self.compared_with = compared_with
+        self.gains_are_px4_params = gains_are_px4_params
+        self.estimates_hover_thrust = estimates_hover_thrust
 
     def __call__(self, context: Context, gains: Any) -> PositionController:
         # ANN-PD's seed fixes its networks' initial weights; the hover thrust starts at the

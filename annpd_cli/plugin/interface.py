@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 from annpd_cli.control.controllers import PositionController, Setpoint
 from annpd_cli.state import Estimate, Reference, Vector3
@@ -54,18 +54,17 @@ OUTPUTS: tuple[str, ...] = ("attitude", "acceleration", "position")
 """
 
 
-@dataclass(frozen=True, slots=True)
-class AccelerationSetpoint:
+class AccelerationSetpoint(NamedTuple):
     """What an ``"acceleration"`` controller returns: the acceleration the vehicle should have,
     local NED in m/s² without gravity (annpd adds it: a hover is (0, 0, 0)), and the yaw to hold
-    (rad). ``fault``: None, or why this is a held output (logged in flight.csv's ``fault``)."""
+    (rad). ``fault``: None, or why this is a held output (logged in flight.csv's ``fault``).
+    (A named tuple: one per step, as cheap to make as a tuple.)"""
 
     acceleration_ned_mps2: Vector3
     yaw_rad: float = 0.0
     fault: str | None = None
 
 
-@dataclass(slots=True)
 class HoverThrust:
     """The hover thrust a controller can use this step: ``value`` (normalised collective thrust
     that holds 1 g) and ``variance`` (normalised², None when it is not estimated).
@@ -77,8 +76,11 @@ class HoverThrust:
     sends position setpoints, keeps the advertised value here.
     """
 
-    value: float
-    variance: float | None = None
+    __slots__ = ("value", "variance")
+
+    def __init__(self, value: float, variance: float | None = None) -> None:
+        self.value = value
+        self.variance = variance
 
 
 @dataclass(frozen=True)

@@ -22,9 +22,8 @@ import importlib.util
 import os
 import sys
 from collections.abc import Iterable, Iterator, Mapping
-from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from annpd_cli.plugin.builtin import BUILTINS
 from annpd_cli.plugin.declaration import ControllerError, ControllerInfo, declare
@@ -38,8 +37,7 @@ ENTRY_POINT_GROUP = "annpd.controllers"
 _loaded: dict[str, ControllerInfo] = {}  # by name: what this process found outside the built-ins
 
 
-@dataclass(frozen=True, slots=True)
-class Listing:
+class Listing(NamedTuple):
     """What ``annpd controllers`` shows: every controller found (``controllers``) and every
     problem, one line each (``problems``: an import error, a clash, a bad declaration)."""
 
