@@ -88,14 +88,7 @@ def fly(
             link = Link(url, signing_key=options.signing_key, require_signing=options.require_signing)
             stack.callback(link.close)
             link.wait_heartbeat(timeout_s=10.0)
-        log = FlightLog.create(
-            options.log_dir,
-            mission.name,
-            options.controller.name,
-            seed,
-            meta=_log_meta(options, builtin),
-            controller_columns=options.controller.log_columns,
-        )
+        log = _create_log(options, seed, builtin)
         stack.callback(log.close)
         if builtin:
             link, vehicle = _start_builtin_vehicle(options, seed, log, say)
@@ -130,6 +123,16 @@ def _summarise_cut_short(log: FlightLog) -> None:
         log.finish(flightlog.build_summary(log.path))
     except (OSError, ValueError, KeyError):
         log.close()  # nothing to summarise yet: the rows stay, ``annpd report`` can try later
+
+
+def _create_log(options: FlyOptions, seed: int, builtin: bool) -> FlightLog:
+    """The flight's log folder, its meta.json written and flight.csv's header with the
+    controller's own columns after the fixed ones."""
+    info = options.controller
+    meta = _log_meta(options, builtin)
+    return FlightLog.create(
+        options.log_dir, options.mission.name, info.name, seed, meta=meta, controller_columns=info.log_columns
+    )
 
 
 def _log_meta(options: FlyOptions, builtin: bool) -> dict[str, Any]:
