@@ -126,6 +126,15 @@ def test_a_step_that_does_not_return_is_stopped_and_nothing_more_is_sent():
     assert step.update(1.04, THERE, HERE) is None
 
 
+def test_ctrl_c_in_a_step_is_no_fault_and_leaves_the_watchdog_nothing_to_stop():
+    step = _guarded(Scripted(KeyboardInterrupt()), hang_after_s=0.3)
+    with pytest.raises(KeyboardInterrupt):
+        step.update(1.0, THERE, HERE)
+    time.sleep(0.5)  # past the hang time: a watchdog still watching the step would signal now
+    step.stop()
+    assert step.fault is None
+
+
 def test_steps_over_their_budget_are_counted_with_the_slowest():
     step = _guarded(Scripted(GOOD, 0.03, GOOD, 0.05), budget_s=0.02)
     for k in range(4):

@@ -125,17 +125,18 @@ class ControlStep:
         try:
             watchdog.started_s = started_s
             setpoint = controller.update(t_vehicle_s, reference, estimate)
-            watchdog.started_s = -1.0
         except StepHung:
             reason = f"hung: its step had not returned after {watchdog.hang_after_s:g} s"
             self.fault = ControllerFault(timing.steps, t_vehicle_s, reason, hung=True)
             return None
         except BadControllerOutput as exc:
-            watchdog.started_s = -1.0
             return self._trip(str(exc), t_vehicle_s, reference)
         except Exception as exc:  # noqa: BLE001 - whatever a controller raises is its fault
-            watchdog.started_s = -1.0
             return self._trip(f"raised {type(exc).__name__}: {exc}", t_vehicle_s, reference)
+        finally:
+            # Between steps, Ctrl-C's KeyboardInterrupt included, the watchdog has nothing to stop;
+            # its handler looks again when it runs, so a late signal finds this and does nothing.
+            watchdog.started_s = -1.0
         elapsed_s = time.perf_counter() - started_s
         if elapsed_s > timing.budget_s:
             self._over_budget(elapsed_s)

@@ -5,7 +5,9 @@ whatever ``RAY_ADDRESS`` says) and stops it at the end; ``--ray ADDRESS`` joins 
 (``HOST:PORT`` of its head, or ``ray://HOST:PORT`` for Ray Client) and leaves it running. Each task
 asks for one CPU and flies one flight with ``engine.fly_study_flight`` on the node it lands on:
 the mission and gains texts travel in the task's arguments, the summary comes back, the log folder
-stays on that node. Every node needs this package installed (``pip install 'annpd[cluster]'``).
+stays on that node. Every node needs this package installed (``pip install 'annpd[cluster]'``),
+and every controller the flights name that is not built in: its package installed there, or its
+file at the same absolute path (docs/writing-a-controller.md, "Where it runs").
 A task whose worker is lost is retried by Ray (``TASK_RETRIES``); one that still fails comes back
 as a flight without a summary.
 """
