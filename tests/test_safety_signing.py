@@ -1,4 +1,4 @@
-"""MAVLink 2 signing end to end (issue 6 item 1): ``annpd`` and the built-in vehicle with one key.
+"""MAVLink 2 signing end to end: ``annpd`` and the built-in vehicle with one key.
 
 Costs about 15 s: one short lockstep flight, two ``annpd fail motor`` runs in parallel that wait
 out their command retries, one 10 s connect timeout of ``--require-signing``.
@@ -13,6 +13,7 @@ import time
 import pytest
 from pymavlink import mavutil
 from support_cli import annpd, annpd_background
+from support_files import write_short_mission
 from support_vehicle import (
     exit_counters,
     mavlink,
@@ -20,7 +21,6 @@ from support_vehicle import (
     say_hello,
     start_vehicle,
     wait_message,
-    write_short_mission,
 )
 
 from annpd_cli.link import Link, load_signing_key
