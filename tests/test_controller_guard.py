@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 from support_cli import annpd
-from support_vehicle import write_short_mission
+from support_files import write_short_mission
 
 from annpd_cli.control import Setpoint, make_controller
 from annpd_cli.flight.control_step import ControlStep, unsendable

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 from support_cli import REPO, annpd
-from support_vehicle import write_short_mission
+from support_files import write_short_mission
 
 from annpd_cli.flightlog import FLIGHT_CSV_COLUMNS, read_flight_csv
 from annpd_cli.plugin.builtin import BUILTINS
@@ -198,3 +198,18 @@ def test_compare_sweep_and_tune_fly_a_controller_from_its_file(tmp_path):
     assert result["controller"] == "se3" and result["space_declared"]
     assert set(result["best"]["params"]) == {"kx_xy_per_s2", "kv_xy_per_s", "kx_z_per_s2", "kv_z_per_s"}
     assert (tmp_path / "tune" / "best-gains.toml").read_text().count('controller = "se3"') == 1
+
+
+def test_gains_declared_px4_parameters_are_refused_for_a_real_autopilot(tmp_path):
+    """PID_FCU declares its gains PX4 parameters: set on the built-in vehicle, refused with --connect."""
+    gains = tmp_path / "fcu.toml"
+    gains.write_text('controller = "fcu"\nMPC_XY_P = 1.2\n')
+    done = annpd(
+        "fly", "missions/hover.toml", "--controller", "fcu", "--gains", gains, "--connect", "udpin://127.0.0.1:9",
+        netns=False, timeout_s=60,
+    )  # fmt: skip
+    assert done.returncode == 2
+    assert done.stderr.splitlines() == [
+        f"annpd: --gains {gains}: PID_FCU's gains are PX4 parameters set on the built-in vehicle; "
+        "on a real autopilot set them there"
+    ]
