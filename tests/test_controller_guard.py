@@ -155,6 +155,13 @@ def _fly(tmp_path: Path, controller: str, *args: str, timeout_s: float = 180.0):
     return done, log_dir
 
 
+def _error_lines(stderr: str) -> list[str]:
+    """annpd's error lines, without its warnings (the one about a core run from its source, say)."""
+    return [
+        text for text in stderr.splitlines() if text.startswith("annpd: ") and not text.startswith("annpd: warning")
+    ]
+
+
 def _intact(log_dir: Path) -> tuple[dict, object]:
     """The log's summary and rows, each file complete (the rows read back whole, the tlog written)."""
     rows = read_flight_csv(log_dir)
@@ -170,7 +177,7 @@ def _intact(log_dir: Path) -> tuple[dict, object]:
 def test_a_controller_that_fails_in_flight_is_landed_by_the_autopilot(tmp_path, controller, words):
     done, log_dir = _fly(tmp_path, controller, "--speed", "max")
     assert done.returncode == 1, done.stderr[-2000:]
-    (line,) = [text for text in done.stderr.splitlines() if text.startswith("annpd: ")]
+    (line,) = _error_lines(done.stderr)
     assert line.startswith("annpd: controller fault at step 100 (t = 1.98 s): ") and words in line, line
     assert line.endswith(f"; the vehicle landed in AUTO.LAND; log in {log_dir}")
     summary, rows = _intact(log_dir)
@@ -190,7 +197,7 @@ def test_a_controller_that_hangs_leaves_the_vehicle_to_its_offboard_loss_failsaf
     (COM_OBL_RC_ACT 0: hold position) takes over, annpd says so and exits."""
     done, log_dir = _fly(tmp_path, "HangsAtStep", "--speed", "1", timeout_s=120.0)
     assert done.returncode == 1, done.stderr[-2000:]
-    (line,) = [text for text in done.stderr.splitlines() if text.startswith("annpd: ")]
+    (line,) = _error_lines(done.stderr)
     assert line.startswith("annpd: controller fault at step 50 (t = 0.98 s): hung") and "hung" in line, line
     assert "the vehicle's offboard-loss failsafe took over: it is in POSCTL" in line
     rows = read_flight_csv(log_dir)

@@ -122,7 +122,7 @@ def test_annpd_controllers_lists_the_installed_ones_and_says_what_is_wrong(tmp_p
     _installed(site, "broken", {"broken": "no_such_module:Controller"})
     listed = annpd("controllers", env=_env(site, EXAMPLE), netns=False)
     assert listed.returncode == 1
-    problems = listed.stderr.splitlines()
+    problems = [line for line in listed.stderr.splitlines() if not line.startswith("annpd: warning")]
     assert len(problems) == 3 and all(line.startswith("annpd: ") for line in problems), listed.stderr
     for words in (
         "'annpd' is a built-in controller's name (reserved)",

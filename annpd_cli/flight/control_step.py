@@ -129,9 +129,11 @@ class ControlStep:
             reason = f"hung: its step had not returned after {watchdog.hang_after_s:g} s"
             self.fault = ControllerFault(timing.steps, t_vehicle_s, reason, hung=True)
             return None
-        except BadControllerOutput as exc:
-            return self._trip(str(exc), t_vehicle_s, reference)
+        except BadControllerOutput as bad_output:
+            return self._trip(str(bad_output), t_vehicle_s, reference)
         except Exception as exc:  # noqa: BLE001 - whatever a controller raises is its fault
+            # A name of its own per except clause: mypyc types a name by its first binding, and
+            # a RuntimeError bound to the BadControllerOutput's name is a TypeError when compiled.
             return self._trip(f"raised {type(exc).__name__}: {exc}", t_vehicle_s, reference)
         finally:
             # Between steps, Ctrl-C's KeyboardInterrupt included, the watchdog has nothing to stop;
