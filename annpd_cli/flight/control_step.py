@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, cast
 
 from ..control import PositionController, Setpoint
 from ..state import Estimate, Quaternion, Reference, Vector3
@@ -124,7 +124,9 @@ class ControlStep:
         started_s = time.perf_counter()
         try:
             watchdog.started_s = started_s
-            setpoint = controller.update(t_vehicle_s, reference, estimate)
+            # As object: compiled, a Setpoint-typed name would check the type here and turn what
+            # cannot be sent into a TypeError; ``unsendable`` says what it is instead.
+            output: object = controller.update(t_vehicle_s, reference, estimate)
         except StepHung:
             reason = f"hung: its step had not returned after {watchdog.hang_after_s:g} s"
             self.fault = ControllerFault(timing.steps, t_vehicle_s, reason, hung=True)
@@ -142,9 +144,10 @@ class ControlStep:
         elapsed_s = time.perf_counter() - started_s
         if elapsed_s > timing.budget_s:
             self._over_budget(elapsed_s)
-        bad = unsendable(setpoint, self.setpoint_kind)
+        bad = unsendable(output, self.setpoint_kind)
         if bad is not None:
             return self._trip(bad, t_vehicle_s, reference)
+        setpoint = cast(Setpoint, output)  # unsendable checked it is one
         self._last_good = setpoint
         return setpoint
 
