@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Protocol, cast
+from typing import Any, Protocol, cast
 
 from ..control import PositionController, Setpoint
 from ..state import Estimate, Quaternion, Reference, Vector3
@@ -115,7 +115,10 @@ class ControlStep:
     def update(self, t_vehicle_s: float, reference: Reference, estimate: Estimate) -> Setpoint | None:
         """The controller's setpoint for this sample (``t_vehicle_s``: the vehicle's clock, s), or,
         once it failed (``fault``), the safe one; None once it hung (nothing is to be sent)."""
-        controller = self.controller
+        # Any, and the output an object: compiled, a call through the PositionController protocol
+        # checks that the result is a Setpoint, and would turn what cannot be sent into a
+        # TypeError; ``unsendable`` says what it is instead.
+        controller: Any = self.controller
         assert controller is not None  # started before the mission's first sample
         if self.fault is not None:
             return None if self.fault.hung else self._safe(reference)
@@ -124,8 +127,6 @@ class ControlStep:
         started_s = time.perf_counter()
         try:
             watchdog.started_s = started_s
-            # As object: compiled, a Setpoint-typed name would check the type here and turn what
-            # cannot be sent into a TypeError; ``unsendable`` says what it is instead.
             output: object = controller.update(t_vehicle_s, reference, estimate)
         except StepHung:
             reason = f"hung: its step had not returned after {watchdog.hang_after_s:g} s"
