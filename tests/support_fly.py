@@ -2,8 +2,9 @@
 
 ``fly_with_options(mission, controller, log_dir, **options)`` runs a real process (inside a
 private network namespace where the test has one, as ``support_cli.annpd``) that builds
-``FlyOptions`` with the given extra fields (``vehicle_args``, ``landing_fallback_after_s``), flies
-on the built-in vehicle in lockstep and prints summary.json as its last stdout line.
+``FlyOptions`` with the controller of that name (``find_controller``) and the given extra fields
+(``vehicle_args``, ``landing_fallback_after_s``), flies on the built-in vehicle in lockstep and
+prints summary.json as its last stdout line.
 """
 
 from __future__ import annotations
@@ -21,10 +22,11 @@ import json, sys
 from pathlib import Path
 from annpd_cli.flight.fly import FlyOptions, fly
 from annpd_cli.mission import load_mission
+from annpd_cli.plugin.registry import find_controller
 args = json.loads(sys.argv[1])
 mission_path = Path(args.pop("mission"))
 options = FlyOptions(mission=load_mission(mission_path), mission_path=mission_path, speed="max",
-                     log_dir=Path(args.pop("log_dir")), **args)
+                     controller=find_controller(args.pop("controller")), log_dir=Path(args.pop("log_dir")), **args)
 outcome = fly(options, say=lambda text: print(text, file=sys.stderr))
 print(json.dumps(outcome.summary))
 """
