@@ -76,16 +76,16 @@ after_s = 1.0
 #: controller -> (SHA-256 of flight.csv, SHA-256 of summary.json without its log folder).
 DIGESTS = {
     "annpd": (
-        "150906d8369f84b543de648241615b9d76868b90b2542b9ec73013924ea3ba85",
-        "f9c7403c0aad3272355972292cff587a0f7408169b76d65c56c74463da9fdbd3",
+        "043ef82b8c0c73094a13367e8000572b6a479d1906a5fbba25a0a27d74e14ec8",
+        "c4efa3d2adb12cc3a1c16f06fb2eb433f6889e1e89ff4fbd355b4dd2b7b292de",
     ),
     "pid": (
-        "d87005181b01a7b5488369e03b49bbf0eea61fb753dc33d6f517c123f9419b3e",
-        "733cd06e9664b4ee58401abbcf4d2e254b28b68ffd0b87684b699ba429157c2c",
+        "40b95573aad65f24816cbd600fa4622df55ac982df267c5e40cb935930d39ef5",
+        "607c3bd3ec9d94c638a1aef8763d38e395731dcb4cce4fb18adc1f21ed2222ec",
     ),
     "fcu": (
-        "4a9246cd5351083a0c3730ecae2751de4529412bb568330c24c32a2ce8f67231",
-        "5fddb60e122de43dcb7acaad95878323a49b8d4e65fb7dbcaead05394b98a760",
+        "8d0f768068ce558a71336847e549d284cf15ab1f5665f60f4af8e6ec638bc9c2",
+        "45af2807ad62dcc4dfeaf28946972f0c2ce30dde9a9e471689727503e42183cc",
     ),
 }
 

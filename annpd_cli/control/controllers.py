@@ -14,11 +14,13 @@ from typing import TYPE_CHECKING, Protocol
 from annpd_cli.control.ann import SlidingModeANN
 from annpd_cli.control.attitude import AccelerationToAttitude, euler_to_quaternion
 from annpd_cli.control.gains import (
+    GRAVITY_MPS2,
     AnnParams,
     AnnPdGains,
     AttitudeParams,
     AxisGains,
     FcuGains,
+    PdAxisGains,
     PidPosGains,
 )
 from annpd_cli.control.hover_thrust import HoverThrustEstimator
@@ -108,6 +110,13 @@ class _AccelerationController(ABC):
     acceleration since the last step against the thrust commanded then (not when that thrust was
     at a limit).
 
+    At the thrust limit (docs/controller.md, "At the thrust limit"): with a vertical error governor
+    (``z_governor``) the vertical error the subclass acts on is bounded so that its proportional
+    demand fits the thrust margin, and while the reference descends so that the descent it asks
+    stays within ``DESCENT_TOLERANCE_MPS`` of the reference's; that bound, the mapping's cuts and a
+    thrust within ``NEAR_MAXIMUM_THRUST`` of the maximum are the limits (``_limits``) against which
+    the subclass's learning or integrator takes no step further (``gains.AT_LIMIT_MODES``).
+
     dt_s is the vehicle-clock time since the last valid step (0 on the first step after
     ``reset``, so nothing is integrated or learnt from it). Faults return the last safe setpoint
     with ``fault`` set: a non-finite input, or a non-finite result from absurd finite inputs,
@@ -116,20 +125,36 @@ class _AccelerationController(ABC):
     controller does not stay stuck on the old clock.
     """
 
-    __slots__ = ("_hover", "_hover_thrust", "_last_setpoint", "_last_t_s", "_mapper")
+    __slots__ = (
+        "_governor_side",
+        "_hover",
+        "_hover_thrust",
+        "_last_setpoint",
+        "_last_t_s",
+        "_mapper",
+        "_near_maximum",
+        "_z_governor",
+    )
 
-    def __init__(self, hover_thrust: float, attitude: AttitudeParams) -> None:
-        """``hover_thrust``: the vehicle's MPC_THR_HOVER; ``attitude``: the mapping's limits and mode."""
+    def __init__(self, hover_thrust: float, attitude: AttitudeParams, z_governor: PdAxisGains | None) -> None:
+        """``hover_thrust``: the vehicle's MPC_THR_HOVER; ``attitude``: the mapping's limits and mode;
+        ``z_governor``: the vertical gains (kp, kd) whose demand the error governor bounds
+        (``_governed_vertical_error_m``; None: no governor, the paper's error)."""
         self._hover_thrust = hover_thrust
         self._mapper = AccelerationToAttitude(hover_thrust, attitude)
         self._hover = HoverThrustEstimator(hover_thrust)
         self._last_t_s: float | None = None
         self._last_setpoint: Setpoint | None = None
+        self._z_governor = z_governor
+        self._governor_side = 0
+        self._near_maximum = False
 
     def reset(self) -> None:
         """Forget time, integrals and learning (the hover thrust too): the next update starts from scratch."""
         self._last_t_s = None
         self._last_setpoint = None
+        self._governor_side = 0
+        self._near_maximum = False
         self._hover.reset()
         self._mapper.set_hover_thrust(self._hover_thrust)
 
@@ -142,6 +167,7 @@ class _AccelerationController(ABC):
         mapper = self._mapper
         at_limit = thrust is None or not mapper.thrust_min < thrust < mapper.thrust_max
         self._hover.set_commanded_thrust(None if at_limit else thrust, estimate.attitude_q_wxyz)
+        self._near_maximum = thrust is not None and thrust >= mapper.thrust_max - NEAR_MAXIMUM_THRUST
         return setpoint
 
     def _step(self, t_s: float, reference: Reference, estimate: Estimate) -> Setpoint:
@@ -166,6 +192,8 @@ class _AccelerationController(ABC):
         mapper.set_hover_thrust(min(max(hover.hover_thrust, 1.01 * mapper.thrust_min), mapper.thrust_max))
         ex, ey, ez = pr[0] - p[0], pr[1] - p[1], pr[2] - p[2]
         edx, edy, edz = vr[0] - v[0], vr[1] - v[1], vr[2] - v[2]
+        if self._z_governor is not None:
+            ez = self._governed_vertical_error_m(ez, vr[2], self._z_governor)
         result = self._axes(ex, ey, ez, edx, edy, edz, dt_s)
         if result is None:
             return self._hold("input out of range", reference.yaw_rad)
@@ -190,6 +218,32 @@ class _AccelerationController(ABC):
         self._last_setpoint = sp
         return sp
 
+    def _governed_vertical_error_m(self, ez_m: float, v_ref_down_mps: float, gains: PdAxisGains) -> float:
+        """The vertical error (m, NED: > 0 when the vehicle is above its reference) bounded both
+        ways: upward by ``_vertical_error_bound_m``; downward by that too and, while the reference
+        descends, by what keeps the descent the PD asks in steady flight, v_ref + (kp/kd)·e, within
+        ``DESCENT_TOLERANCE_MPS`` of the reference's. Records the side bounded for ``_limits``.
+        A gain of 0 leaves nothing to bound."""
+        if not gains.kp_per_s2 > 0.0:
+            self._governor_side = 0
+            return ez_m
+        up_m = _vertical_error_bound_m(self._mapper, gains.kp_per_s2)
+        down_m = up_m
+        if v_ref_down_mps > 0.0:
+            down_m = min(down_m, DESCENT_TOLERANCE_MPS * gains.kd_per_s / gains.kp_per_s2)
+        self._governor_side = 1 if ez_m > down_m else (-1 if ez_m < -up_m else 0)
+        return min(max(ez_m, -up_m), down_m)
+
+    def _limits(self) -> tuple[int, int, int]:
+        """Per NED axis, the side on which the output is at a limit (as ``AccelerationToAttitude.cut_ned``):
+        the mapping's cut of the previous sample (this one's is not known before the axes have run),
+        on z an upward cut too when that sample's thrust was within ``NEAR_MAXIMUM_THRUST`` of the
+        maximum; on z, this sample's vertical error bound first."""
+        cx, cy, cz = self._mapper.cut_ned
+        if cz == 0 and self._near_maximum:
+            cz = -1
+        return cx, cy, self._governor_side or cz
+
     @abstractmethod
     def _axes(
         self, ex: float, ey: float, ez: float, edx: float, edy: float, edz: float, dt_s: float
@@ -211,6 +265,40 @@ class _AccelerationController(ABC):
         )
 
 
+NEAR_MAXIMUM_THRUST = 0.02
+"""A thrust within this (normalised) of the maximum counts as an upward cut for the vertical
+learning and integrator (``_limits``): the allocator of a crippled vehicle gives less than the
+command there, and the mapping's own bounds (vertical_first's g/cos(tilt_max)) can hold the thrust
+just below the maximum without the mapping cutting the vertical demand."""
+DESCENT_TOLERANCE_MPS = 0.25
+"""While the reference descends (the land phase), the vertical error governor keeps the descent
+the PD asks within this of the reference's (``_governed_vertical_error_m``): a vehicle above its
+descending reference catches up no faster than v_ref + 0.25 m/s, which a crippled vehicle with
+little upward margin can still brake before touchdown (docs/controller.md, "At the thrust limit")."""
+GOVERNOR_MARGIN_FRACTION = 0.8
+"""The share of the thrust margin the vertical proportional demand may take (``_vertical_error_bound_m``);
+the rest is left to the derivative term and the learnt or integrated part."""
+GOVERNOR_MIN_ERROR_M = 0.2
+"""The vertical error governor never bounds the error below this (m): a vehicle whose hover-thrust
+estimate leaves no margin still gets position feedback."""
+
+
+def _vertical_error_bound_m(mapper: AccelerationToAttitude, kp_per_s2: float) -> float:
+    """The largest vertical position error (m) the controller acts on, either way: kp·e asks for at
+    most ``GOVERNOR_MARGIN_FRACTION`` of the upward margin the mapping's hover thrust leaves,
+    g·(thrust_max/hover − 1) in m/s², so that a vehicle far below (or above) its reference moves
+    back at a speed its thrust can hold and brake (kp·bound/kd in steady flight) instead of asking
+    for full thrust and overshooting. With the authors' kp = 8 s⁻²: the nominal Y6 (hover 0.25)
+    gets 2.9 m, a crippled vehicle at hover 0.7 gets 0.42 m."""
+    margin_mps2 = GRAVITY_MPS2 * (mapper.thrust_max / mapper.hover_thrust - 1.0)
+    return max(GOVERNOR_MARGIN_FRACTION * margin_mps2 / kp_per_s2, GOVERNOR_MIN_ERROR_M)
+
+
+def _pd_part(gains: AxisGains) -> PdAxisGains:
+    """The proportional and derivative gains of a PID axis (what the vertical governor bounds)."""
+    return PdAxisGains(gains.kp_per_s2, gains.kd_per_s)
+
+
 def _all_finite(*values: float) -> bool:
     """True if every value is finite."""
     isf = math.isfinite
@@ -223,16 +311,17 @@ class AnnPdController(_AccelerationController):
 
     Three independent networks (x, y, z NED), as the authors' code (their yaw network is
     commented out). ``seed`` fixes the networks' initial weights (one child stream per axis).
-    By default the networks keep learning while the tilt or thrust limit saturates the output, as
-    the authors' code does, and the weight bound caps that windup; ``learn_while_saturated=False``
-    (``AnnParams``) pauses learning instead.
+    What a network does while the attitude mapping cuts its axis' output is ``AnnParams.at_limit``
+    (``gains.AT_LIMIT_MODES``): the horizontal networks go on learning at the tilt limit, as the
+    authors' code does (the weight bound caps that windup); the vertical one takes no step further
+    into the thrust limit.
     """
 
-    __slots__ = ("_ann", "_learn_xy_saturated", "_learn_z_saturated", "_pd")
+    __slots__ = ("_ann", "_at_limit", "_pd")
 
     def __init__(self, hover_thrust: float, gains: AnnPdGains | None = None, seed: int | None = None) -> None:
         gains = gains or AnnPdGains()
-        super().__init__(hover_thrust, gains.attitude)
+        super().__init__(hover_thrust, gains.attitude, gains.z if gains.z_error_governor else None)
         pd_xy = AxisGains(gains.xy.kp_per_s2, gains.xy.kd_per_s, 0.0)
         pd_z = AxisGains(gains.z.kp_per_s2, gains.z.kd_per_s, 0.0)
         self._pd = (PidAxis(pd_xy), PidAxis(pd_xy), PidAxis(pd_z))
@@ -240,8 +329,7 @@ class AnnPdController(_AccelerationController):
 
         seed_x, seed_y, seed_z = np.random.SeedSequence(seed).spawn(3)
         self._ann = (_make_ann(gains.ann_xy, seed_x), _make_ann(gains.ann_xy, seed_y), _make_ann(gains.ann_z, seed_z))
-        self._learn_xy_saturated = gains.ann_xy.learn_while_saturated
-        self._learn_z_saturated = gains.ann_z.learn_while_saturated
+        self._at_limit = (gains.ann_xy.at_limit, gains.ann_xy.at_limit, gains.ann_z.at_limit)
 
     def reset(self) -> None:
         """Learn from scratch: α = α0 and the seeded initial weights on every axis."""
@@ -257,14 +345,13 @@ class AnnPdController(_AccelerationController):
         if not _all_finite(ex, ey, ez, edx, edy, edz, upx, upy, upz):
             return None
         nx, ny, nz = self._ann
-        # Conditional learning looks at the previous output (this sample's is not known before
-        # the networks have run); dt = 0 evaluates a network without a learning step.
-        mapper = self._mapper
-        dt_xy = 0.0 if not self._learn_xy_saturated and mapper.tilt_limited else dt_s
-        dt_z = 0.0 if not self._learn_z_saturated and mapper.thrust_limited else dt_s
-        uax = nx.update(ex, edx, upx, dt_xy)
-        uay = ny.update(ey, edy, upy, dt_xy)
-        uaz = nz.update(ez, edz, upz, dt_z)
+        # A step of eq 25 moves u = u_PD − u_ANN by α·sign(u_PD)·dt; dt = 0 evaluates a network
+        # without a learning step.
+        cx, cy, cz = self._limits()
+        mx, my, mz = self._at_limit
+        uax = nx.update(ex, edx, upx, _step_dt(mx, cx, upx, dt_s))
+        uay = ny.update(ey, edy, upy, _step_dt(my, cy, upy, dt_s))
+        uaz = nz.update(ez, edz, upz, _step_dt(mz, cz, upz, dt_s))
         return (
             upx - uax,
             upy - uay,
@@ -273,6 +360,17 @@ class AnnPdController(_AccelerationController):
             (uax, uay, uaz),
             (nx.alpha, ny.alpha, nz.alpha),
         )
+
+
+def _step_dt(at_limit: str, cut: int, push: float, dt_s: float) -> float:
+    """The time step an axis' learning or integrator takes (0: none), given ``at_limit``
+    (``gains.AT_LIMIT_MODES``), the side its output was cut on (``AccelerationToAttitude.cut_ned``)
+    and ``push``, whose sign is the way the step would move the output."""
+    if cut == 0 or at_limit == "continue":
+        return dt_s
+    if at_limit == "pause" or (push > 0.0 if cut > 0 else push < 0.0):
+        return 0.0
+    return dt_s
 
 
 def _make_ann(params: AnnParams, seed: np.random.SeedSequence) -> SlidingModeANN:
@@ -294,19 +392,22 @@ class PidPosController(_AccelerationController):
     """PID_pos (the paper's first baseline): per axis u = kp·e + ki·∫e dt + kd·ė with its own
     gains (by default the same kp, kd as ANN-PD's PD part, as in the paper), the same attitude
     mapping, and ``gains.integrator`` ("unclamped", the faithful default, "clamped" or "none").
-    ``u_pd`` in the setpoint is the whole PID output."""
+    At the mapping's limits the integrators do what ``gains.xy_at_limit`` and ``gains.z_at_limit``
+    say: the horizontal ones go on, as the authors'; the vertical one does not integrate further
+    into the thrust limit. ``u_pd`` in the setpoint is the whole PID output."""
 
-    __slots__ = ("_pid",)
+    __slots__ = ("_at_limit", "_pid")
 
     def __init__(self, hover_thrust: float, gains: PidPosGains | None = None) -> None:
         gains = gains or PidPosGains()
-        super().__init__(hover_thrust, gains.attitude)
+        super().__init__(hover_thrust, gains.attitude, _pd_part(gains.z) if gains.z_error_governor else None)
         limit = gains.integral_limit_mps2 if gains.integrator == "clamped" else math.inf
         self._pid = (
             PidAxis(gains.xy, gains.integrator, limit),
             PidAxis(gains.xy, gains.integrator, limit),
             PidAxis(gains.z, gains.integrator, limit),
         )
+        self._at_limit = (gains.xy_at_limit, gains.xy_at_limit, gains.z_at_limit)
 
     def reset(self) -> None:
         """Forget time and the integrals."""
@@ -320,7 +421,12 @@ class PidPosController(_AccelerationController):
         if not _all_finite(ex, ey, ez, edx, edy, edz):
             return None
         px, py, pz = self._pid
-        ux, uy, uz = px.update(ex, edx, dt_s), py.update(ey, edy, dt_s), pz.update(ez, edz, dt_s)
+        # The integral's step ki·e·dt moves the output the way of e.
+        cx, cy, cz = self._limits()
+        mx, my, mz = self._at_limit
+        ux = px.update(ex, edx, _step_dt(mx, cx, ex, dt_s))
+        uy = py.update(ey, edy, _step_dt(my, cy, ey, dt_s))
+        uz = pz.update(ez, edz, _step_dt(mz, cz, ez, dt_s))
         if not _all_finite(ux, uy, uz):
             return None
         return ux, uy, uz, (ux, uy, uz), None, None

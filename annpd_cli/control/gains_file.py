@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any, Literal, Protocol, TypeVar
 
 from annpd_cli.control.ann import HIDDEN_LAYERS, SlidingModeANN
 from annpd_cli.control.attitude import MAPPINGS, AccelerationToAttitude
-from annpd_cli.control.gains import AnnParams, AttitudeParams, PidPosGains
+from annpd_cli.control.gains import AT_LIMIT_MODES, AnnParams, AttitudeParams, PidPosGains
 from annpd_cli.control.pid import INTEGRATORS, PidAxis
 from annpd_cli.files import parse_toml, read_settings_text
 from annpd_cli.mission.errors import FileFieldError
@@ -54,7 +54,14 @@ CONTROLLER_KEY = "controller"
 
 # The built-in gains' fields whose value is one of a fixed set of names (a plug-in's say so with
 # typing.Literal).
-_CHOICES = {"integrator": INTEGRATORS, "mapping": MAPPINGS, "hidden": HIDDEN_LAYERS}
+_CHOICES = {
+    "integrator": INTEGRATORS,
+    "mapping": MAPPINGS,
+    "hidden": HIDDEN_LAYERS,
+    "at_limit": AT_LIMIT_MODES,
+    "xy_at_limit": AT_LIMIT_MODES,
+    "z_at_limit": AT_LIMIT_MODES,
+}
 # A hover thrust inside PX4's MPC_THR_HOVER range, only to dry-build the attitude mapping.
 _CHECK_HOVER_THRUST = 0.5
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")

@@ -25,8 +25,9 @@ TOUCHDOWN_EVENT = "touchdown"
 LANDING_FALLBACK_EVENT = "landing_fallback"
 # A mission in which one of these happened did not complete as planned (``geofence``: the flight
 # runner's token for leaving the mission's geofence; ``controller_fault``: the control step's guard
-# stopped the controller; docs/contracts.md §5 lists every token).
-ABORT_EVENTS = ("geofence", CONTROLLER_FAULT_EVENT)
+# stopped the controller; ``px4_takeover``: PX4 took the vehicle out of OFFBOARD, a failsafe;
+# docs/contracts.md §5 lists every token).
+ABORT_EVENTS = ("geofence", CONTROLLER_FAULT_EVENT, "px4_takeover")
 
 
 @dataclass(frozen=True, slots=True)
