@@ -22,7 +22,7 @@ samples alone, never by the wall clock: that is what makes a lockstep flight rep
 The plan is the runner's (``plan``, made at t = 0 from where the vehicle stands): a response to a
 failure that changes the flight replaces it, gives it to the landing monitor and the event
 scheduler, and records it in meta.json (``response``). Once PX4 has taken the vehicle over
-(``hand_over``: a failsafe, or anyone else's mode change) the controller no longer flies: each
+(``taken_over``: a failsafe, or anyone else's mode change) the controller no longer flies: each
 sample is answered with a setpoint to hold where the vehicle is (PX4 flies none outside OFFBOARD;
 the built-in vehicle's lockstep needs one per sample), and the log runs on to the first row after
 the vehicle disarmed. The runner never blocks and says nothing itself; the flight task
@@ -86,7 +86,8 @@ class MissionRunner:
     Parts: ``checklist``, ``events``, ``status`` (the status reader), ``landing`` (the landing
     monitor), ``control`` (the control step), ``monitor`` (the failure monitor) and ``responder``
     (the mission's response; ``responses`` what it did); ``fallback`` is the AUTO.LAND mode change
-    once the landing monitor called for it; ``taken_over`` the mode PX4 took the vehicle over in.
+    once the landing monitor called for it; ``taken_over`` the mode PX4 took the vehicle over in,
+    ``taken_over_t_s`` when.
     """
 
     def __init__(
@@ -115,6 +116,7 @@ class MissionRunner:
         #: What the monitor found and the mission did about it, one line each, in order (the flight task says them).
         self.failure_lines: list[str] = []
         self.taken_over: str | None = None
+        self.taken_over_t_s = math.nan  # mission time (s) of the sample that saw it
         self._takeover_logged = False
         land = mission.phases[-1]
         assert isinstance(land, Land)  # the loader insists on it
@@ -134,10 +136,6 @@ class MissionRunner:
         """The mission time (s) of vehicle time ``t_vehicle_s`` (s), once the mission has begun."""
         return t_vehicle_s - self._t0_s
 
-    def hand_over(self, mode: str) -> None:
-        """PX4 has taken the vehicle over (it flies ``mode``): the controller stops from the next sample."""
-        self.taken_over = mode
-
     def on_the_ground(self) -> bool:
         """In the land phase with the vehicle down, as the vehicle says now (``LandingMonitor.on_the_ground``)."""
         return self.landing.on_the_ground(self.state.t_s, self.status.on_ground, self.link.status.armed)
@@ -155,6 +153,7 @@ class MissionRunner:
         if self.state.started:
             t_s = estimate.t_s - self._t0_s
             reference = self._follow_mission(t_s, estimate, tokens)
+            self._watch_takeover(t_s)
         else:
             t_s, reference = -math.inf, Reference(estimate.position_ned_m)
         if self.fallback is not None:
@@ -210,6 +209,18 @@ class MissionRunner:
             # heartbeat on vehicle time.
             self.fallback = ModeChange(self.link, FALLBACK_MODE, estimate.t_s, before_next_setpoint=True)
         return reference
+
+    def _watch_takeover(self, t_s: float) -> None:
+        """PX4 (or anyone else) took the vehicle out of OFFBOARD before touchdown: the controller
+        stops from this sample. Read here, per sample, the takeover falls on the same sample of a
+        lockstep flight however busy the machine; the modes annpd itself brought about (its landing
+        fallback's AUTO.LAND, the offboard-loss failsafe after a hung controller) are none."""
+        fault = self.control.fault
+        if self.taken_over is not None or self.landing.touched_down or (fault is not None and fault.hung):
+            return
+        mode = self.link.status.mode
+        if mode != "OFFBOARD" and not (self.fallback is not None and mode == FALLBACK_MODE):
+            self.taken_over, self.taken_over_t_s = mode, t_s
 
     def _control(
         self, time_boot_ms: int, t_s: float, reference: Reference, estimate: Estimate, tokens: list[str]

@@ -268,8 +268,7 @@ def _fly_to_touchdown(link: Link, runner: MissionRunner, say: Say) -> None:
                 f"{fallback.refusal}, the landing fallback: it is left in {link.status.mode}"
                 + (" without setpoints, to its offboard-loss failsafe" if link.status.mode == "OFFBOARD" else "")
             )
-        allowed_modes = ("OFFBOARD", FALLBACK_MODE) if fallback is not None else ("OFFBOARD",)
-        if link.status.mode not in allowed_modes:
+        if runner.taken_over is not None:
             _follow_takeover(link, runner, say)
         if landing.geofence_breached:
             raise FlightAborted(f"geofence left at t = {state.t_s:.1f} s: {_land_or_hold(link, runner)}")
@@ -284,7 +283,7 @@ def _follow_takeover(link: Link, runner: MissionRunner, say: Say) -> None:
     """PX4 (or someone else) took the vehicle out of OFFBOARD: say who and why, stop the controller,
     log until the vehicle disarms (at most ``overrun_s`` mission seconds), then end the flight."""
     status, state, monitor = link.status, runner.state, runner.monitor
-    mode, t_s = status.mode, state.t_s
+    mode, t_s = runner.taken_over, runner.taken_over_t_s
 
     def reason() -> str:  # what the vehicle has said by now (its texts trail its heartbeat)
         return takeover_reason(
@@ -295,7 +294,6 @@ def _follow_takeover(link: Link, runner: MissionRunner, say: Say) -> None:
         )
 
     why = reason()
-    runner.hand_over(mode)
     say(f"PX4 took over at t = {t_s:.1f} s in {mode} ({why}): annpd stopped commanding, logging until it disarms")
     overrun_s = runner.settings.overrun_s
     while not state.finished and state.t_s <= t_s + overrun_s:
