@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .. import flightlog
-from ..control import GAINS_BY_CONTROLLER, ControllerGains, FcuGains
 from ..core import client_core
 from ..flightlog import FlightLog
 from ..link import TransportError
@@ -89,9 +88,7 @@ def fly(
             link = Link(url, signing_key=options.signing_key, require_signing=options.require_signing)
             stack.callback(link.close)
             link.wait_heartbeat(timeout_s=10.0)
-        log = FlightLog.create(
-            options.log_dir, mission.name, options.controller, seed, meta=_log_meta(options, builtin)
-        )
+        log = _create_log(options, seed, builtin)
         stack.callback(log.close)
         if builtin:
             link, vehicle = _start_builtin_vehicle(options, seed, log, say)
@@ -128,6 +125,16 @@ def _summarise_cut_short(log: FlightLog) -> None:
         log.close()  # nothing to summarise yet: the rows stay, ``annpd report`` can try later
 
 
+def _create_log(options: FlyOptions, seed: int, builtin: bool) -> FlightLog:
+    """The flight's log folder, its meta.json written and flight.csv's header with the
+    controller's own columns after the fixed ones."""
+    info = options.controller
+    meta = _log_meta(options, builtin)
+    return FlightLog.create(
+        options.log_dir, options.mission.name, info.name, seed, meta=meta, controller_columns=info.log_columns
+    )
+
+
 def _log_meta(options: FlyOptions, builtin: bool) -> dict[str, Any]:
     """What the log records before the first row: the plan as seen from home (the phases' times do
     not depend on where exactly the vehicle stands at t = 0)."""
@@ -150,8 +157,13 @@ def _log_meta(options: FlyOptions, builtin: bool) -> dict[str, Any]:
         ],
         "phases": [{"type": p.type, "t_start_s": p.t_start_s, "t_end_s": p.t_end_s} for p in plan.phases],
         "duration_s": plan.duration_s,
-        # Every gain the flight used, defaults included, so a log says how it was flown.
-        "controller_gains": dataclasses.asdict(options.gains or GAINS_BY_CONTROLLER[options.controller]()),
+        # Which controller, from where, and every gain the flight used, defaults included, so a
+        # log says how it was flown.
+        "controller_label": options.controller.label,
+        "controller_source": options.controller.source,
+        "controller_gains": dataclasses.asdict(
+            options.gains if options.gains is not None else options.controller.default_gains()
+        ),
         "command_line": options.command_line,
         # Which core flew: the client's here, the built-in vehicle's once it reports it as it starts.
         "core": {"client": client_core(), "vehicle": None},
@@ -182,7 +194,7 @@ def _start_on(
     transport: UdpInTransport, url: str, instance: int | None, options: FlyOptions, seed: int, log: FlightLog, say: Say
 ) -> tuple[Link, BuiltinVehicle]:
     """Start the vehicle sending to ``transport``'s port; the link over it once the vehicle listens."""
-    vehicle_args = options.mission.vehicle_args(seed) + options.vehicle_args + _boot_params(options.gains)
+    vehicle_args = options.mission.vehicle_args(seed) + options.vehicle_args + _boot_params(options)
     with tempfile.TemporaryDirectory(prefix="annpd-key-") as key_dir:
         if options.signing_key is not None:
             # The vehicle reads the key once at start; the file (mode 0600) is gone right after.
@@ -222,8 +234,10 @@ def _start_on(
     return link, vehicle
 
 
-def _boot_params(gains: ControllerGains | None) -> list[str]:
-    """PID_FCU's gains as the built-in vehicle's boot parameters (``python -m sim --param NAME=VALUE``)."""
-    if not isinstance(gains, FcuGains):
+def _boot_params(options: FlyOptions) -> list[str]:
+    """Gains that are PX4 parameters (PID_FCU's) as the built-in vehicle's boot parameters
+    (``python -m sim --param NAME=VALUE``): those that differ from the autopilot's defaults."""
+    if options.gains is None:
         return []
-    return [arg for name, value in gains.px4_params().items() for arg in ("--param", f"{name}={value!r}")]
+    params = options.controller.px4_params(options.gains)
+    return [arg for name, value in params.items() for arg in ("--param", f"{name}={value!r}")]

@@ -11,6 +11,8 @@ runs the sample through parts with one job each:
    AUTO.LAND fallback, the geofence, the overrun: ``flight/landing.py``);
 3. the control step (``flight/control_step.py``): the controller's setpoint, or an idle one,
    stamped with the sample's ``time_boot_ms`` (which the built-in vehicle's lockstep waits for);
+   when its guard stops a controller that failed, the autopilot lands the vehicle (AUTO.LAND, as
+   the landing fallback) or, after a hang, its offboard-loss failsafe flies it;
 4. during the mission: the failure monitor (``flight/detection/``) on what the vehicle says and
    on the setpoint just sent, and the mission's response to what it finds (``flight/response.py``);
 5. the log row (``flightlog.columns.flight_row``) and the view's snapshot (``flight/snapshot.py``).
@@ -20,7 +22,7 @@ samples alone, never by the wall clock: that is what makes a lockstep flight rep
 The plan is the runner's (``plan``, made at t = 0 from where the vehicle stands): a response to a
 failure that changes the flight replaces it, gives it to the landing monitor and the event
 scheduler, and records it in meta.json (``response``). Once PX4 has taken the vehicle over
-(``hand_over``: a failsafe, or anyone else's mode change) the controller no longer flies: each
+(``taken_over``: a failsafe, or anyone else's mode change) the controller no longer flies: each
 sample is answered with a setpoint to hold where the vehicle is (PX4 flies none outside OFFBOARD;
 the built-in vehicle's lockstep needs one per sample), and the log runs on to the first row after
 the vehicle disarmed. The runner never blocks and says nothing itself; the flight task
@@ -44,7 +46,7 @@ from ..mission import Mission, Plan
 from ..mission.model import Land
 from ..state import Estimate, Reference
 from .checklist import Checklist
-from .control_step import ControlStep
+from .control_step import ControllerFault, ControlStep
 from .detection import FailureMonitor
 from .events import EventScheduler
 from .landing import FALLBACK_MODE, LandingMonitor
@@ -84,7 +86,8 @@ class MissionRunner:
     Parts: ``checklist``, ``events``, ``status`` (the status reader), ``landing`` (the landing
     monitor), ``control`` (the control step), ``monitor`` (the failure monitor) and ``responder``
     (the mission's response; ``responses`` what it did); ``fallback`` is the AUTO.LAND mode change
-    once the landing monitor called for it; ``taken_over`` the mode PX4 took the vehicle over in.
+    once the landing monitor called for it; ``taken_over`` the mode PX4 took the vehicle over in,
+    ``taken_over_t_s`` when.
     """
 
     def __init__(
@@ -113,23 +116,25 @@ class MissionRunner:
         #: What the monitor found and the mission did about it, one line each, in order (the flight task says them).
         self.failure_lines: list[str] = []
         self.taken_over: str | None = None
+        self.taken_over_t_s = math.nan  # mission time (s) of the sample that saw it
         self._takeover_logged = False
         land = mission.phases[-1]
         assert isinstance(land, Land)  # the loader insists on it
         self.landing = LandingMonitor(
             mission.geofence, land.descent_mps, 1.0 / mission.rate_hz, settings.fallback_after_s, settings.overrun_s
         )
-        self.control = ControlStep(link.setpoints, settings.setpoint_kind)
+        self.control = ControlStep(link.setpoints, settings.setpoint_kind, 1.0 / mission.rate_hz)
         self.fallback: ModeChange | None = None
         self._t0_s = 0.0
+        self._log_width = len(settings.log_columns)
 
     def go(self) -> None:
         """Let the checklist go on past the vehicle's parameters (at once unless ``wait_for_go``)."""
         self.checklist.go()
 
-    def hand_over(self, mode: str) -> None:
-        """PX4 has taken the vehicle over (it flies ``mode``): the controller stops from the next sample."""
-        self.taken_over = mode
+    def mission_time_s(self, t_vehicle_s: float) -> float:
+        """The mission time (s) of vehicle time ``t_vehicle_s`` (s), once the mission has begun."""
+        return t_vehicle_s - self._t0_s
 
     def on_the_ground(self) -> bool:
         """In the land phase with the vehicle down, as the vehicle says now (``LandingMonitor.on_the_ground``)."""
@@ -148,6 +153,7 @@ class MissionRunner:
         if self.state.started:
             t_s = estimate.t_s - self._t0_s
             reference = self._follow_mission(t_s, estimate, tokens)
+            self._watch_takeover(t_s)
         else:
             t_s, reference = -math.inf, Reference(estimate.position_ned_m)
         if self.fallback is not None:
@@ -184,7 +190,7 @@ class MissionRunner:
         self.events.schedule(plan.events)
         self.monitor.begin(checklist.vehicle.motors or DEFAULT_MOTORS, estimate.position_ned_m[2])
         self.landing.begin(plan, estimate.position_ned_m[2])
-        self.control.start(checklist.controller)
+        self.control.start(checklist.controller, checklist.vehicle.hover_thrust)
         self._t0_s = estimate.t_s
         self.state.started = True
 
@@ -204,24 +210,53 @@ class MissionRunner:
             self.fallback = ModeChange(self.link, FALLBACK_MODE, estimate.t_s, before_next_setpoint=True)
         return reference
 
+    def _watch_takeover(self, t_s: float) -> None:
+        """PX4 (or anyone else) took the vehicle out of OFFBOARD before touchdown: the controller
+        stops from this sample. Read here, per sample, the takeover falls on the same sample of a
+        lockstep flight however busy the machine; the modes annpd itself brought about (its landing
+        fallback's AUTO.LAND, the offboard-loss failsafe after a hung controller) are none."""
+        fault = self.control.fault
+        if self.taken_over is not None or self.landing.touched_down or (fault is not None and fault.hung):
+            return
+        mode = self.link.status.mode
+        if mode != "OFFBOARD" and not (self.fallback is not None and mode == FALLBACK_MODE):
+            self.taken_over, self.taken_over_t_s = mode, t_s
+
     def _control(
         self, time_boot_ms: int, t_s: float, reference: Reference, estimate: Estimate, tokens: list[str]
     ) -> Setpoint | None:
         """This sample's setpoint, sent: the controller's while it flies (PID_FCU's climb-rate
-        descent at the end), else an idle one (None returned then)."""
+        descent at the end; the guard's safe one after a fault), else an idle one (None returned
+        then); nothing at all once the controller hung."""
         control, landing = self.control, self.landing
+        if control.fault is not None and control.fault.hung:
+            return None  # the setpoints stopped with it: the vehicle's offboard-loss failsafe flies
         if self.taken_over is not None:
             control.send_hold(time_boot_ms, estimate, reference.yaw_rad)
             return None
         if not landing.controller_flies(self.link.status.mode, control.setpoint_kind):
             control.send_idle(time_boot_ms, t_s, estimate, reference, landing)
             return None
+        faulted = control.fault is not None
         setpoint = control.update(estimate.t_s, reference, estimate)
+        if not faulted and control.fault is not None:
+            self._controller_failed(control.fault, estimate, tokens)
+        if setpoint is None:  # it hung: nothing goes out; the row says why
+            fault = control.fault.reason if control.fault is not None else None
+            return Setpoint(kind=control.setpoint_kind, fault=fault)
         if setpoint.kind == "position" and landing.descend_by_rate(t_s, reference, estimate, tokens):
             position, velocity = landing.rate_descent_target()
             setpoint = replace(setpoint, position_ned_m=position, velocity_ned_mps=velocity)
         control.send(time_boot_ms, setpoint, estimate)
         return setpoint
+
+    def _controller_failed(self, fault: ControllerFault, estimate: Estimate, tokens: list[str]) -> None:
+        """The controller failed at this step: the autopilot lands the vehicle where it is (AUTO.LAND
+        right before this sample's setpoint), unless the step hung: then its offboard-loss failsafe."""
+        tokens.append(f"controller_fault:{fault.step}")  # flightlog.columns.CONTROLLER_FAULT_EVENT
+        self.landing.hand_over()
+        if not fault.hung and self.fallback is None:
+            self.fallback = ModeChange(self.link, FALLBACK_MODE, estimate.t_s, before_next_setpoint=True)
 
     # ---------------------------------------------------------------- failures
     def _watch_failures(self, t_s: float, estimate: Estimate, setpoint: Setpoint | None, tokens: list[str]) -> None:
@@ -284,7 +319,7 @@ class MissionRunner:
         tokens: list[str],
     ) -> list[object]:
         state, status = self.state, self.link.status
-        return flight_row(
+        row = flight_row(
             time_boot_ms,
             t_s if state.started else None,
             state.phase,
@@ -298,6 +333,11 @@ class MissionRunner:
             self.failed_motors,
             tokens,
         )
+        if self._log_width:  # the controller's own columns, after the fixed ones
+            flew = setpoint is not None and self.control.fault is None
+            values = getattr(self.control.controller, "last_log_values", None)  # the plug-in adapter's
+            row += values if flew and values is not None else (None,) * self._log_width
+        return row
 
     def _snapshot(
         self, reference: Reference, estimate: Estimate, setpoint: Setpoint | None, tokens: list[str]

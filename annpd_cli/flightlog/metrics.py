@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from annpd_cli.flightlog.columns import EVENT_SEPARATOR
+from annpd_cli.flightlog.columns import CONTROLLER_FAULT_EVENT, EVENT_SEPARATOR
 from annpd_cli.flightlog.reader import FlightRows
 
 MOTOR_FAILURE_EVENT = "motor_failure"
@@ -24,9 +24,10 @@ TOUCHDOWN_EVENT = "touchdown"
 # ``landing_fallback:<mode>``: no touchdown in time, the flight loop commanded <mode> (AUTO.LAND).
 LANDING_FALLBACK_EVENT = "landing_fallback"
 # A mission in which one of these happened did not complete as planned (``geofence``: the flight
-# runner's token for leaving the mission's geofence; ``px4_takeover``: PX4 took the vehicle out of
-# OFFBOARD, a failsafe; docs/contracts.md §5 lists every token).
-ABORT_EVENTS = ("geofence", "px4_takeover")
+# runner's token for leaving the mission's geofence; ``controller_fault``: the control step's guard
+# stopped the controller; ``px4_takeover``: PX4 took the vehicle out of OFFBOARD, a failsafe;
+# docs/contracts.md §5 lists every token).
+ABORT_EVENTS = ("geofence", CONTROLLER_FAULT_EVENT, "px4_takeover")
 
 
 @dataclass(frozen=True, slots=True)

@@ -19,9 +19,13 @@ Verdicts:
   planned descent). ``crash_reason`` says which, else None. A slower ground contact from
   which the vehicle climbs back is reported in ``ground_contact`` but is not a crash.
 - ``completed``: landed, touchdown in the plan's last phase (meta.json's ``phases``: the plan
-  flown, a failure's response included), a disarmed row at or after touchdown, no ``geofence`` or
-  ``px4_takeover`` event (``metrics.ABORT_EVENTS``), and not crashed. A touchdown where PX4's
-  failsafe landed the vehicle, outside a land phase, is no crash.
+  flown, a failure's response included), a disarmed row at or after touchdown, no ``geofence``,
+  ``controller_fault`` or ``px4_takeover`` event (``metrics.ABORT_EVENTS``), and not crashed. A
+  touchdown where PX4's failsafe landed the vehicle, outside a land phase, is no crash.
+- ``controller_fault``: present only when the control step's guard stopped the controller (its
+  ``controller_fault:<step>`` event): ``{"step", "t_s", "reason"}``, the reason from that row's
+  ``fault``. The autopilot then landed the vehicle where it was, so coming down or touching down
+  outside the land phase after it is no crash (the descent rule still holds).
 
 Metrics, over the mission window (t = 0 to touchdown; see ``annpd_cli.flightlog.metrics``):
 ``tracking`` (``tracking_metrics``), ``max_speed_mps`` (horizontal speed of the estimate),
@@ -48,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from annpd_cli.flightlog.columns import CONTROLLER_FAULT_EVENT
 from annpd_cli.flightlog.detections import detection_summary, response_summary, takeover_summary, vehicle_failures
 from annpd_cli.flightlog.meta import load_meta_json
 from annpd_cli.flightlog.metrics import (
@@ -104,8 +109,9 @@ def build_summary(
     accel_mps2 = acceleration_mps2(vehicle_time_s(rows), rows.vector("est_v", "_mps"), params.accel_window_s)[mission]
     contact = ground_contact_index(rows, mission, params)
     all_events = events(rows)
+    fault = _controller_fault(rows, all_events)
     takeover = takeover_summary(rows, all_events)
-    crash_reason = _crash_reason(rows, mission, touchdown, contact, params, takeover is not None)
+    crash_reason = _crash_reason(rows, mission, touchdown, contact, params, fault is not None or takeover is not None)
     n_phases = len(meta["phases"])
     completed = _completed(rows, touchdown, crash_reason, n_phases, all_events)
     scripted = _failure(rows, failure, mission, err_m, params)
@@ -135,7 +141,22 @@ def build_summary(
         "log_dir": str(log_dir),
         "metrics_params": dataclasses.asdict(params),
     }
+    if fault is not None:
+        summary["controller_fault"] = fault
     return _json_safe(summary)
+
+
+def _controller_fault(rows: FlightRows, all_events: list[tuple[int, str]]) -> dict[str, Any] | None:
+    """The ``controller_fault`` object of summary.json (module docstring), or None."""
+    for index, token in all_events:
+        name, _, step = token.partition(":")
+        if name == CONTROLLER_FAULT_EVENT:
+            return {
+                "step": int(step) if step.isdecimal() else None,
+                "t_s": _finite_or_none(rows["t_s"][index]),
+                "reason": str(rows["fault"][index]),
+            }
+    return None
 
 
 def _completed(
@@ -157,10 +178,11 @@ def _crash_reason(
     touchdown: int | None,
     contact: int | None,
     params: MetricsParams,
-    taken_over: bool,
+    handed_over: bool,
 ) -> str | None:
-    """Why the flight counts as crashed (see ``build_summary``), or None; ``taken_over``: PX4 flew
-    the end of the flight (its failsafe lands where it chooses)."""
+    """Why the flight counts as crashed (see ``build_summary``), or None; ``handed_over``: the
+    autopilot flew the end of the flight (it landed the vehicle after a controller fault, or PX4's
+    failsafe landed it where it chose): a touchdown in any phase is then planned."""
     limit = f"(limit {params.crash_descent_mps} m/s)"
     if contact is not None:
         phase = f"phase {int(rows['phase'][contact])} ({rows['phase_type'][contact]})"
@@ -168,12 +190,12 @@ def _crash_reason(
         descent_mps = descent_before_mps(rows, contact, params.crash_window_s)
         if descent_mps is not None and descent_mps > params.crash_descent_mps:
             return f"hit the ground {where}, descending at {descent_mps:.2f} m/s {limit}"
-        if not taken_over and not climbs_back_after(rows, contact, mission, params):
+        if not handed_over and not climbs_back_after(rows, contact, mission, params):
             return f"came down {where} and did not climb back"
     if touchdown is None:
         return None
     phase_type = str(rows["phase_type"][touchdown])
-    if phase_type != "land" and not taken_over:
+    if phase_type != "land" and not handed_over:
         return f"touchdown in phase {int(rows['phase'][touchdown])} ({phase_type or 'none'}), not in a land phase"
     descent_mps = descent_before_mps(rows, touchdown, params.crash_window_s)
     if descent_mps is not None and descent_mps > params.crash_descent_mps:

@@ -10,7 +10,9 @@ id (in ``host``: ``HOST/NODE``). A node that can write the study's output folder
 system, or the head's own node) makes the flight's log folder there; one that cannot makes it in
 its temporary folder and sends it back packed with the summary, and the head unpacks it where it
 would have been (``runs/...`` in the output folder), so that every log folder ends up on the head.
-Every node needs this package installed (``pip install 'annpd[cluster]'``).
+Every node needs this package installed (``pip install 'annpd[cluster]'``),
+and every controller the flights name that is not built in: its package installed there, or its
+file at the same absolute path (docs/writing-a-controller.md, "Where it runs").
 A task whose worker is lost is retried by Ray (``TASK_RETRIES``); one that still fails comes back
 as a flight without a summary.
 """
