@@ -91,7 +91,7 @@ def test_a_controller_of_ones_own_flies_the_square_on_px4(tmp_path):
     flight, _ = _fly_on_px4("sih_square.toml", SE3, tmp_path)
     summary = _summary(tmp_path)
     assert summary["controller"] == "se3"
-    _check_landed_by_touchdown(flight, summary, "se3")
+    _check_landed_by_touchdown(flight, summary, LANDING_BOUND_M["se3"])
 
 
 @needs_px4
