@@ -64,6 +64,10 @@ def test_a_study_on_a_two_node_cluster_brings_every_log_home_and_survives_a_lost
         assert log_dir.is_relative_to(out / "runs"), row  # on the head, also from the node that could not write
         assert (log_dir / "flight.csv").is_file() and (log_dir / "summary.json").is_file()
         assert json.loads((log_dir / "summary.json").read_text())["seed"] == int(row["seed"])
-    # The node that could not write the output folder flew in its temporary folder and sent the logs on.
-    assert leftovers.is_dir() and not any(leftovers.glob("runs/*/*/*/flight.csv"))
+    # The node that could not write the output folder flew in its temporary folder and sent the logs
+    # of every flight that ended on (a flight ends with its summary.json); only the flight in the air
+    # when that node was removed may have left a partial log there, with nobody left to remove it.
+    assert leftovers.is_dir() and not any(leftovers.glob("runs/*/*/*/summary.json"))
+    partial = list(leftovers.glob("runs/*/*/*/flight.csv"))
+    assert len(partial) <= 1, partial  # that node has one CPU: one flight at a time
     shutil.rmtree(leftovers, ignore_errors=True)
